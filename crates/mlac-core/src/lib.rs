@@ -1,0 +1,1 @@
+//! mlac-core
