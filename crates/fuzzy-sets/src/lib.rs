@@ -1,1 +1,52 @@
-//! fuzzy-sets
+//! Fuzzy approximators with exact gradients: Gaussian, triangular and trapezoidal membership
+//! functions, equidistant partitions, and rule bases with singleton or Takagi–Sugeno
+//! consequents, as in Sect. 2.3 of the paper ("Nonlinear disturbance compensation and reference
+//! tracking via reinforcement learning with fuzzy approximators").
+//!
+//! A [`RuleBase`] is a full grid of product-conjunction rules over a chosen subset `z` of the
+//! input vector `x` (eq. (10)); its output is the weighted mean
+//! `y = Σ_i ω_i(z) β_iᵀ [r; 1]` with normalised degrees of fulfilment `ω_i`. The consequent
+//! regressor `r` may read other inputs than the antecedent. The rule base gives its value, the
+//! gradient with respect to its parameters (linear in them) and the Jacobian with respect to its
+//! inputs, including the derivative of the `ω_i`.
+//!
+//! Key design decision: evaluation is split into [`RuleBase::fire`], which computes the degrees
+//! of fulfilment into a caller-owned [`Firing`] buffer, and cheap methods that read that buffer
+//! (output, features, parameter gradient, Jacobian, in-place update). A learner that needs the
+//! value, the gradient and the Jacobian at one input fires once, and nothing allocates after
+//! the buffer is made. This crate depends on no other crate of the workspace.
+//!
+//! ```
+//! use fuzzy_sets::{Antecedent, Consequent, Partition, Regressor, RuleBase};
+//!
+//! // Two inputs x = [φ, φ̇]; antecedent on both, Takagi–Sugeno consequent in [φ, φ̇, 1].
+//! let pi = std::f64::consts::PI;
+//! let antecedents = vec![
+//!     Antecedent { input: 0, partition: Partition::gaussian_equidistant(-pi, pi, 9, 0.1)? },
+//!     Antecedent { input: 1, partition: Partition::gaussian_equidistant(-8.0 * pi, 8.0 * pi, 11, 10.0)? },
+//! ];
+//! let consequent = Consequent::TakagiSugeno { regressors: vec![Regressor::raw(0), Regressor::raw(1)] };
+//! let mut model = RuleBase::new(2, antecedents, consequent, 1)?;
+//! for (k, p) in model.params_mut().iter_mut().enumerate() {
+//!     *p = (k as f64 * 0.37).sin();
+//! }
+//!
+//! let mut firing = model.new_firing();
+//! let (mut y, mut jac) = ([0.0], [0.0; 2]);
+//! model.evaluate(&[0.3, -1.2], &mut firing, &mut y);
+//! model.jacobian(&firing, &mut jac);
+//! let weight_sum: f64 = firing.weights().iter().sum();
+//! assert!((weight_sum - 1.0).abs() < 1e-12);
+//! assert!(y[0].is_finite() && jac.iter().all(|d| d.is_finite()));
+//! # Ok::<(), fuzzy_sets::FuzzyError>(())
+//! ```
+
+mod error;
+mod membership;
+mod partition;
+mod rule_base;
+
+pub use error::FuzzyError;
+pub use membership::Membership;
+pub use partition::Partition;
+pub use rule_base::{Antecedent, Consequent, Firing, MAX_RULES, Regressor, RuleBase};

@@ -1,0 +1,283 @@
+//! Membership functions of one variable, with their derivatives.
+
+use serde::{Deserialize, Serialize};
+
+use crate::FuzzyError;
+
+/// A membership function `μ: ℝ → [0, 1]`.
+///
+/// The Gaussian is parameterised exactly as in the paper, `exp(-(x - c)² / (2 s2))`: `width` is
+/// `s2`, a variance (unit of `x` squared), not a standard deviation. Triangular and trapezoidal
+/// terms are piecewise linear; at a breakpoint [`Membership::derivative`] returns the right
+/// derivative.
+///
+/// Variants are plain data; [`Membership::validate`] (called by every constructor and by
+/// [`crate::Partition`]) checks them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Membership {
+    /// `exp(-(x - center)² / (2 width))`.
+    Gaussian {
+        /// Centre `c` (unit of `x`).
+        center: f64,
+        /// Width `s2 > 0` (unit of `x` squared).
+        width: f64,
+    },
+    /// Rises linearly from `left` to 1 at `peak`, falls linearly to 0 at `right`;
+    /// `left ≤ peak ≤ right`, `left < right` (`left == peak` gives a left shoulder).
+    Triangular {
+        /// Start of the support.
+        left: f64,
+        /// Where the degree is 1.
+        peak: f64,
+        /// End of the support.
+        right: f64,
+    },
+    /// Rises from `left` to 1 at `left_top`, stays 1 until `right_top`, falls to 0 at `right`;
+    /// `left ≤ left_top ≤ right_top ≤ right`, `left < right`.
+    Trapezoidal {
+        /// Start of the support.
+        left: f64,
+        /// Start of the core (degree 1).
+        left_top: f64,
+        /// End of the core.
+        right_top: f64,
+        /// End of the support.
+        right: f64,
+    },
+}
+
+impl Membership {
+    /// A checked Gaussian term.
+    pub fn gaussian(center: f64, width: f64) -> Result<Self, FuzzyError> {
+        let term = Self::Gaussian { center, width };
+        term.validate()?;
+        Ok(term)
+    }
+
+    /// A checked triangular term.
+    pub fn triangular(left: f64, peak: f64, right: f64) -> Result<Self, FuzzyError> {
+        let term = Self::Triangular { left, peak, right };
+        term.validate()?;
+        Ok(term)
+    }
+
+    /// A checked trapezoidal term.
+    pub fn trapezoidal(
+        left: f64,
+        left_top: f64,
+        right_top: f64,
+        right: f64,
+    ) -> Result<Self, FuzzyError> {
+        let term = Self::Trapezoidal {
+            left,
+            left_top,
+            right_top,
+            right,
+        };
+        term.validate()?;
+        Ok(term)
+    }
+
+    /// Checks finiteness, a positive width and ordered breakpoints.
+    pub fn validate(&self) -> Result<(), FuzzyError> {
+        match *self {
+            Self::Gaussian { center, width } => {
+                finite("gaussian center", center)?;
+                if width.is_finite() && width > 0.0 {
+                    Ok(())
+                } else {
+                    Err(FuzzyError::InvalidWidth(width))
+                }
+            }
+            Self::Triangular { left, peak, right } => {
+                for value in [left, peak, right] {
+                    finite("triangular breakpoint", value)?;
+                }
+                if left <= peak && peak <= right && left < right {
+                    Ok(())
+                } else {
+                    Err(FuzzyError::BadBreakpoints {
+                        expected: "left <= peak <= right, left < right",
+                        got: vec![left, peak, right],
+                    })
+                }
+            }
+            Self::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            } => {
+                for value in [left, left_top, right_top, right] {
+                    finite("trapezoidal breakpoint", value)?;
+                }
+                if left <= left_top && left_top <= right_top && right_top <= right && left < right {
+                    Ok(())
+                } else {
+                    Err(FuzzyError::BadBreakpoints {
+                        expected: "left <= left_top <= right_top <= right, left < right",
+                        got: vec![left, left_top, right_top, right],
+                    })
+                }
+            }
+        }
+    }
+
+    /// Degree of membership `μ(x)`.
+    pub fn value(&self, x: f64) -> f64 {
+        match *self {
+            Self::Gaussian { center, width } => {
+                let d = x - center;
+                (-d * d / (2.0 * width)).exp()
+            }
+            Self::Triangular { left, peak, right } => trapezoid(x, left, peak, peak, right),
+            Self::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            } => trapezoid(x, left, left_top, right_top, right),
+        }
+    }
+
+    /// Derivative `dμ/dx` (right derivative at a breakpoint).
+    pub fn derivative(&self, x: f64) -> f64 {
+        match *self {
+            Self::Gaussian { center, width } => -(x - center) / width * self.value(x),
+            Self::Triangular { left, peak, right } => trapezoid_slope(x, left, peak, peak, right),
+            Self::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            } => trapezoid_slope(x, left, left_top, right_top, right),
+        }
+    }
+
+    /// Distance from `x` to the set where the degree is 1 (the centre, peak or core); used to
+    /// pick the nearest term where every degree is zero.
+    pub(crate) fn distance_to_core(&self, x: f64) -> f64 {
+        let (low, high) = self.core();
+        if x < low {
+            low - x
+        } else if x > high {
+            x - high
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Membership {
+    /// The interval where the degree is 1.
+    fn core(&self) -> (f64, f64) {
+        match *self {
+            Self::Gaussian { center, .. } => (center, center),
+            Self::Triangular { peak, .. } => (peak, peak),
+            Self::Trapezoidal {
+                left_top,
+                right_top,
+                ..
+            } => (left_top, right_top),
+        }
+    }
+
+    /// Midpoint of the core.
+    pub(crate) fn core_midpoint(&self) -> f64 {
+        let (low, high) = self.core();
+        0.5 * low + 0.5 * high
+    }
+}
+
+fn finite(what: &'static str, value: f64) -> Result<(), FuzzyError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(FuzzyError::NonFinite { what, value })
+    }
+}
+
+fn trapezoid(x: f64, left: f64, left_top: f64, right_top: f64, right: f64) -> f64 {
+    if x < left || x > right {
+        0.0
+    } else if x < left_top {
+        (x - left) / (left_top - left)
+    } else if x <= right_top {
+        1.0
+    } else {
+        (right - x) / (right - right_top)
+    }
+}
+
+fn trapezoid_slope(x: f64, left: f64, left_top: f64, right_top: f64, right: f64) -> f64 {
+    if x >= left && x < left_top {
+        1.0 / (left_top - left)
+    } else if x >= right_top && x < right {
+        -1.0 / (right - right_top)
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaussian_uses_the_papers_width() {
+        let term = Membership::gaussian(1.0, 0.5).unwrap();
+        assert_eq!(term.value(1.0), 1.0);
+        // exp(-(x-c)^2 / (2 s2)) at x - c = 1, s2 = 0.5 is exp(-1).
+        assert!((term.value(2.0) - (-1.0f64).exp()).abs() < 1e-15);
+        let h = 1e-6;
+        let numeric = (term.value(1.3 + h) - term.value(1.3 - h)) / (2.0 * h);
+        assert!((term.derivative(1.3) - numeric).abs() < 1e-8);
+    }
+
+    #[test]
+    fn piecewise_linear_terms() {
+        let tri = Membership::triangular(0.0, 1.0, 3.0).unwrap();
+        assert_eq!(tri.value(0.5), 0.5);
+        assert_eq!(tri.value(2.0), 0.5);
+        assert_eq!(tri.value(-1.0), 0.0);
+        assert_eq!(tri.derivative(0.5), 1.0);
+        assert_eq!(tri.derivative(2.0), -0.5);
+        // Right derivative at the peak.
+        assert_eq!(tri.derivative(1.0), -0.5);
+        let trap = Membership::trapezoidal(0.0, 1.0, 2.0, 4.0).unwrap();
+        assert_eq!(trap.value(1.5), 1.0);
+        assert_eq!(trap.value(3.0), 0.5);
+        assert_eq!(trap.derivative(1.5), 0.0);
+        let shoulder = Membership::triangular(0.0, 0.0, 1.0).unwrap();
+        assert_eq!(shoulder.value(0.0), 1.0);
+    }
+
+    #[test]
+    fn bad_terms_are_refused() {
+        assert_eq!(
+            Membership::gaussian(0.0, 0.0),
+            Err(FuzzyError::InvalidWidth(0.0))
+        );
+        assert!(matches!(
+            Membership::gaussian(0.0, f64::NAN),
+            Err(FuzzyError::InvalidWidth(_))
+        ));
+        assert!(matches!(
+            Membership::gaussian(f64::INFINITY, 1.0),
+            Err(FuzzyError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            Membership::triangular(1.0, 0.0, 2.0),
+            Err(FuzzyError::BadBreakpoints { .. })
+        ));
+        assert!(matches!(
+            Membership::triangular(1.0, 1.0, 1.0),
+            Err(FuzzyError::BadBreakpoints { .. })
+        ));
+        assert!(matches!(
+            Membership::trapezoidal(0.0, 2.0, 1.0, 3.0),
+            Err(FuzzyError::BadBreakpoints { .. })
+        ));
+    }
+}

@@ -1,0 +1,605 @@
+//! Rule bases: a full grid of product-conjunction rules over chosen antecedent inputs, with
+//! singleton or Takagi–Sugeno consequents.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{FuzzyError, Partition};
+
+/// Most rules a grid may have (the product of the partitions' sizes).
+pub const MAX_RULES: usize = 1 << 22;
+
+/// One antecedent variable: which entry of the input vector it reads, and its terms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Antecedent {
+    /// Index into the input vector `x` (this is one of the antecedent variables `z ⊂ x` of eq. (10)).
+    pub input: usize,
+    /// The fuzzy terms of this variable.
+    pub partition: Partition,
+}
+
+/// One entry of the Takagi–Sugeno regressor: `scale · x[input]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Regressor {
+    /// Index into the input vector `x`.
+    pub input: usize,
+    /// Factor applied to the input (1 for the paper's raw regressor).
+    pub scale: f64,
+}
+
+impl Regressor {
+    /// The unscaled entry `x[input]`.
+    pub fn raw(input: usize) -> Self {
+        Self { input, scale: 1.0 }
+    }
+}
+
+/// Rule consequents.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Consequent {
+    /// Constant consequents: `y_i = β_i` (the regressor is `[1]`).
+    Singleton,
+    /// Affine consequents `y_i = β_iᵀ [r; 1]` in the regressor `r` (which may use other inputs
+    /// than the antecedent, e.g. `[φ, φ̇, u]` with antecedent φ only).
+    TakagiSugeno {
+        /// The regressor entries, in order; the constant 1 is appended.
+        regressors: Vec<Regressor>,
+    },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RuleBaseData {
+    n_inputs: usize,
+    antecedents: Vec<Antecedent>,
+    consequent: Consequent,
+    n_outputs: usize,
+    params: Vec<f64>,
+}
+
+/// A fuzzy rule base `y = Σ_i ω_i(z) β_iᵀ [r; 1]` over a full grid of rules.
+///
+/// **Rules.** Rule `i` combines one term of each antecedent; the rule index is mixed-radix with
+/// the first antecedent varying slowest: `i = Σ_e a_e · stride_e`, `stride_e = Π_{e' > e} N_{e'}`.
+/// With product conjunction the normalised degree of fulfilment of rule `i` is
+/// `ω_i(z) = Π_e ω_{e, a_e}(z_e)` with per-variable normalised degrees (see [`Partition`]).
+///
+/// **Parameters.** With `m` outputs and `P = p + 1` regressor entries (`P = 1` for singletons),
+/// `β_i` is a `P × m` matrix and `θ` stacks the columns of `B = (β_1 … β_K)`, as in Sect. 3.1 of
+/// the paper: `θ[(i m + o) P + r] = β_i[r, o]` (see [`RuleBase::param_index`]). Hence
+/// `∂y_o/∂θ[(i m + o) P + r] = ω_i r_r` and every other entry of `∂y_o/∂θ` is zero.
+///
+/// **Buffers.** Evaluation writes into a caller-owned [`Firing`] made once by
+/// [`RuleBase::new_firing`]; no method allocates. Methods that take a `Firing` use what the last
+/// [`RuleBase::fire`] on it computed.
+///
+/// **Panics.** Slices of the wrong length (checked against the sizes this rule base reports),
+/// or a `Firing` from a differently shaped rule base, are programming errors and panic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RuleBaseData", into = "RuleBaseData")]
+pub struct RuleBase {
+    n_inputs: usize,
+    antecedents: Vec<Antecedent>,
+    consequent: Consequent,
+    n_outputs: usize,
+    params: Vec<f64>,
+    n_rules: usize,
+    strides: Vec<usize>,
+    term_offsets: Vec<usize>,
+    n_terms_total: usize,
+    regressors: Vec<Regressor>,
+}
+
+/// Caller-owned evaluation buffer of one [`RuleBase`]: the degrees of fulfilment at the last
+/// input given to [`RuleBase::fire`], their derivatives and the regressor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Firing {
+    degrees: Vec<f64>,
+    derivatives: Vec<f64>,
+    active_terms: Vec<usize>,
+    active_counts: Vec<usize>,
+    counter: Vec<usize>,
+    rules: Vec<usize>,
+    rule_terms: Vec<usize>,
+    weights: Vec<f64>,
+    regressor: Vec<f64>,
+}
+
+impl Firing {
+    /// Indices of the rules taken into account by the last `fire` (all rules unless pruned).
+    pub fn rules(&self) -> &[usize] {
+        &self.rules
+    }
+
+    /// Normalised degrees of fulfilment `ω_i`, parallel to [`Firing::rules`].
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The regressor `[r; 1]` at the last input (`[1]` for singleton consequents).
+    pub fn regressor(&self) -> &[f64] {
+        &self.regressor
+    }
+}
+
+impl RuleBase {
+    /// A rule base over `n_inputs` inputs with all parameters zero.
+    ///
+    /// Errors: no antecedent or no output, an antecedent or regressor index `≥ n_inputs`, one
+    /// input in two antecedents, a non-finite regressor scale, more than [`MAX_RULES`] rules.
+    pub fn new(
+        n_inputs: usize,
+        antecedents: Vec<Antecedent>,
+        consequent: Consequent,
+        n_outputs: usize,
+    ) -> Result<Self, FuzzyError> {
+        let n_rules = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
+        let n_params = n_rules * n_outputs * regressor_len(&consequent);
+        Self::from_data(RuleBaseData {
+            n_inputs,
+            antecedents,
+            consequent,
+            n_outputs,
+            params: vec![0.0; n_params],
+        })
+    }
+
+    fn from_data(data: RuleBaseData) -> Result<Self, FuzzyError> {
+        let RuleBaseData {
+            n_inputs,
+            antecedents,
+            consequent,
+            n_outputs,
+            params,
+        } = data;
+        let n_rules = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
+        let n_params = n_rules * n_outputs * regressor_len(&consequent);
+        if params.len() != n_params {
+            return Err(FuzzyError::DimensionMismatch {
+                what: "number of parameters",
+                expected: n_params,
+                got: params.len(),
+            });
+        }
+        if let Some(&value) = params.iter().find(|p| !p.is_finite()) {
+            return Err(FuzzyError::NonFinite {
+                what: "parameter",
+                value,
+            });
+        }
+        let mut strides = vec![1; antecedents.len()];
+        for e in (0..antecedents.len().saturating_sub(1)).rev() {
+            strides[e] = strides[e + 1] * antecedents[e + 1].partition.n_terms();
+        }
+        let mut term_offsets = Vec::with_capacity(antecedents.len());
+        let mut n_terms_total = 0;
+        for antecedent in &antecedents {
+            term_offsets.push(n_terms_total);
+            n_terms_total += antecedent.partition.n_terms();
+        }
+        let regressors = match &consequent {
+            Consequent::Singleton => Vec::new(),
+            Consequent::TakagiSugeno { regressors } => regressors.clone(),
+        };
+        Ok(Self {
+            n_inputs,
+            antecedents,
+            consequent,
+            n_outputs,
+            params,
+            n_rules,
+            strides,
+            term_offsets,
+            n_terms_total,
+            regressors,
+        })
+    }
+
+    /// Length of the input vector `x`.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// Number of outputs `m`.
+    pub fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Number of rules `K` (product of the partitions' sizes).
+    pub fn n_rules(&self) -> usize {
+        self.n_rules
+    }
+
+    /// Length `P` of the regressor `[r; 1]`.
+    pub fn regressor_len(&self) -> usize {
+        self.regressors.len() + 1
+    }
+
+    /// Number of parameters `K m P`.
+    pub fn n_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Number of features `K P` (see [`RuleBase::add_features`]).
+    pub fn n_features(&self) -> usize {
+        self.n_rules * self.regressor_len()
+    }
+
+    /// The antecedents.
+    pub fn antecedents(&self) -> &[Antecedent] {
+        &self.antecedents
+    }
+
+    /// The consequent type.
+    pub fn consequent(&self) -> &Consequent {
+        &self.consequent
+    }
+
+    /// The stacked parameters `θ` (layout in the type's documentation).
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// Mutable access to `θ`.
+    pub fn params_mut(&mut self) -> &mut [f64] {
+        &mut self.params
+    }
+
+    /// Index in `θ` of `β_rule[regressor, output]`.
+    pub fn param_index(&self, rule: usize, output: usize, regressor: usize) -> usize {
+        debug_assert!(
+            rule < self.n_rules && output < self.n_outputs && regressor < self.regressor_len()
+        );
+        (rule * self.n_outputs + output) * self.regressor_len() + regressor
+    }
+
+    /// A buffer for [`RuleBase::fire`], sized for this rule base.
+    pub fn new_firing(&self) -> Firing {
+        let n_antecedents = self.antecedents.len();
+        Firing {
+            degrees: vec![0.0; self.n_terms_total],
+            derivatives: vec![0.0; self.n_terms_total],
+            active_terms: Vec::with_capacity(self.n_terms_total),
+            active_counts: vec![0; n_antecedents],
+            counter: vec![0; n_antecedents],
+            rules: Vec::with_capacity(self.n_rules),
+            rule_terms: Vec::with_capacity(self.n_rules * n_antecedents),
+            weights: Vec::with_capacity(self.n_rules),
+            regressor: vec![0.0; self.regressor_len()],
+        }
+    }
+
+    /// Computes the degrees of fulfilment of every rule at `x`, their derivatives and the
+    /// regressor, into `firing`. Exact: every rule is kept.
+    pub fn fire(&self, x: &[f64], firing: &mut Firing) {
+        self.fire_pruned(x, 0.0, firing);
+    }
+
+    /// As [`RuleBase::fire`], but keeps only the terms whose per-variable normalised degree
+    /// exceeds `tolerance` (at least the largest one of each variable), and so only the rules
+    /// built from them. The dropped rules carry a total weight of at most `Σ_e N_e · tolerance`,
+    /// so the output is off by at most that times `max_i |β_iᵀ[r; 1]|`. `tolerance = 0` is exact.
+    pub fn fire_pruned(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
+        assert_eq!(x.len(), self.n_inputs, "input length");
+        assert_eq!(
+            firing.degrees.len(),
+            self.n_terms_total,
+            "firing buffer of another rule base"
+        );
+        firing.active_terms.clear();
+        for (e, antecedent) in self.antecedents.iter().enumerate() {
+            let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
+            let z = x[antecedent.input];
+            antecedent.partition.normalized_degrees(
+                z,
+                &mut firing.degrees[range.clone()],
+                &mut firing.derivatives[range.clone()],
+            );
+            let before = firing.active_terms.len();
+            if tolerance > 0.0 {
+                let mut best = range.start;
+                for t in range.clone() {
+                    if firing.degrees[t] > tolerance {
+                        firing.active_terms.push(t);
+                    }
+                    if firing.degrees[t] > firing.degrees[best] {
+                        best = t;
+                    }
+                }
+                if firing.active_terms.len() == before {
+                    firing.active_terms.push(best);
+                }
+            } else {
+                firing.active_terms.extend(range);
+            }
+            firing.active_counts[e] = firing.active_terms.len() - before;
+        }
+        self.enumerate_rules(firing);
+        for (out, regressor) in firing.regressor.iter_mut().zip(&self.regressors) {
+            *out = regressor.scale * x[regressor.input];
+        }
+        if let Some(last) = firing.regressor.last_mut() {
+            *last = 1.0;
+        }
+    }
+
+    /// Walks the grid of active terms (mixed radix, first antecedent slowest).
+    fn enumerate_rules(&self, firing: &mut Firing) {
+        let n_antecedents = self.antecedents.len();
+        firing.rules.clear();
+        firing.rule_terms.clear();
+        firing.weights.clear();
+        firing.counter.fill(0);
+        loop {
+            let mut rule = 0;
+            let mut weight = 1.0;
+            let mut start = 0;
+            for e in 0..n_antecedents {
+                let t = firing.active_terms[start + firing.counter[e]];
+                rule += (t - self.term_offsets[e]) * self.strides[e];
+                weight *= firing.degrees[t];
+                firing.rule_terms.push(t);
+                start += firing.active_counts[e];
+            }
+            firing.rules.push(rule);
+            firing.weights.push(weight);
+            let mut e = n_antecedents;
+            loop {
+                if e == 0 {
+                    return;
+                }
+                e -= 1;
+                firing.counter[e] += 1;
+                if firing.counter[e] < firing.active_counts[e] {
+                    break;
+                }
+                firing.counter[e] = 0;
+            }
+        }
+    }
+
+    /// Output `y = Σ_i ω_i β_iᵀ [r; 1]` (length `m`) from the last `fire`.
+    pub fn output(&self, firing: &Firing, y: &mut [f64]) {
+        assert_eq!(y.len(), self.n_outputs, "output length");
+        y.fill(0.0);
+        let width = self.regressor_len();
+        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+            for (o, y_o) in y.iter_mut().enumerate() {
+                let beta = &self.params[(rule * self.n_outputs + o) * width..][..width];
+                *y_o += weight * dot(beta, &firing.regressor);
+            }
+        }
+    }
+
+    /// [`RuleBase::fire`] then [`RuleBase::output`].
+    pub fn evaluate(&self, x: &[f64], firing: &mut Firing, y: &mut [f64]) {
+        self.fire(x, firing);
+        self.output(firing, y);
+    }
+
+    /// `out += scale · φ`, with the features `φ[i P + r] = ω_i r_r` shared by all outputs:
+    /// `∂y_o/∂θ[(i m + o) P + r] = φ[i P + r]`. For one output the features are `∂y/∂θ`.
+    pub fn add_features(&self, firing: &Firing, scale: f64, out: &mut [f64]) {
+        assert_eq!(out.len(), self.n_features(), "feature length");
+        let width = self.regressor_len();
+        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+            let w = scale * weight;
+            for (o, r) in out[rule * width..][..width]
+                .iter_mut()
+                .zip(&firing.regressor)
+            {
+                *o += w * r;
+            }
+        }
+    }
+
+    /// `grad = Σ_o w_o ∂y_o/∂θ` (a vector–Jacobian product; `w = [1]` for one output gives
+    /// `∂y/∂θ`). `grad` has length [`RuleBase::n_params`].
+    pub fn param_gradient(&self, firing: &Firing, output_weights: &[f64], grad: &mut [f64]) {
+        assert_eq!(grad.len(), self.params.len(), "gradient length");
+        grad.fill(0.0);
+        add_param_gradient(
+            firing,
+            self.n_outputs,
+            self.regressor_len(),
+            output_weights,
+            1.0,
+            grad,
+        );
+    }
+
+    /// Gradient step in place: `θ += step · Σ_o w_o ∂y_o/∂θ` (eq. (7) and eq. (9) of the paper
+    /// are of this form).
+    pub fn update_params(&mut self, firing: &Firing, output_weights: &[f64], step: f64) {
+        add_param_gradient(
+            firing,
+            self.n_outputs,
+            self.regressor_len(),
+            output_weights,
+            step,
+            &mut self.params,
+        );
+    }
+
+    /// Jacobian `∂y/∂x` (row-major `m × n_inputs`), exact: the consequent slopes plus the
+    /// derivative of the normalised degrees `ω_i` with respect to the antecedent inputs.
+    pub fn jacobian(&self, firing: &Firing, jac: &mut [f64]) {
+        self.jacobian_parts(firing, JacobianParts::Full, jac);
+    }
+
+    /// The consequent part of `∂y/∂x` alone, `Σ_i ω_i ∂(β_iᵀ[r; 1])/∂x`; it omits the
+    /// derivative of the degrees of fulfilment and is exact only where they are constant.
+    pub fn consequent_jacobian(&self, firing: &Firing, jac: &mut [f64]) {
+        self.jacobian_parts(firing, JacobianParts::ConsequentOnly, jac);
+    }
+
+    fn jacobian_parts(&self, firing: &Firing, parts: JacobianParts, jac: &mut [f64]) {
+        assert_eq!(jac.len(), self.n_outputs * self.n_inputs, "jacobian length");
+        jac.fill(0.0);
+        let width = self.regressor_len();
+        let n_antecedents = self.antecedents.len();
+        for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
+            let terms = &firing.rule_terms[k * n_antecedents..][..n_antecedents];
+            for o in 0..self.n_outputs {
+                let beta = &self.params[(rule * self.n_outputs + o) * width..][..width];
+                let row = &mut jac[o * self.n_inputs..][..self.n_inputs];
+                for (regressor, b) in self.regressors.iter().zip(beta) {
+                    row[regressor.input] += weight * b * regressor.scale;
+                }
+                if parts == JacobianParts::Full {
+                    let local = dot(beta, &firing.regressor);
+                    for (e, antecedent) in self.antecedents.iter().enumerate() {
+                        let mut d_weight = firing.derivatives[terms[e]];
+                        for (e2, &t2) in terms.iter().enumerate() {
+                            if e2 != e {
+                                d_weight *= firing.degrees[t2];
+                            }
+                        }
+                        row[antecedent.input] += d_weight * local;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Raw (unnormalised) firing strengths `Π_e μ_{e, a_e}(z_e)` of every rule into `out`
+    /// (length [`RuleBase::n_rules`]); uses `firing` as scratch and leaves it unusable for the
+    /// other methods until the next `fire`.
+    pub fn firing_strengths(&self, x: &[f64], firing: &mut Firing, out: &mut [f64]) {
+        assert_eq!(x.len(), self.n_inputs, "input length");
+        assert_eq!(out.len(), self.n_rules, "firing strength length");
+        for (e, antecedent) in self.antecedents.iter().enumerate() {
+            let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
+            antecedent
+                .partition
+                .degrees(x[antecedent.input], &mut firing.degrees[range]);
+        }
+        for (rule, strength) in out.iter_mut().enumerate() {
+            *strength = self
+                .antecedents
+                .iter()
+                .enumerate()
+                .map(|(e, a)| {
+                    firing.degrees
+                        [self.term_offsets[e] + (rule / self.strides[e]) % a.partition.n_terms()]
+                })
+                .product();
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum JacobianParts {
+    Full,
+    ConsequentOnly,
+}
+
+fn add_param_gradient(
+    firing: &Firing,
+    n_outputs: usize,
+    width: usize,
+    output_weights: &[f64],
+    step: f64,
+    target: &mut [f64],
+) {
+    assert_eq!(output_weights.len(), n_outputs, "output weight length");
+    for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+        for (o, &w_o) in output_weights.iter().enumerate() {
+            let scale = step * w_o * weight;
+            for (t, r) in target[(rule * n_outputs + o) * width..][..width]
+                .iter_mut()
+                .zip(&firing.regressor)
+            {
+                *t += scale * r;
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn regressor_len(consequent: &Consequent) -> usize {
+    match consequent {
+        Consequent::Singleton => 1,
+        Consequent::TakagiSugeno { regressors } => regressors.len() + 1,
+    }
+}
+
+fn check_structure(
+    n_inputs: usize,
+    antecedents: &[Antecedent],
+    consequent: &Consequent,
+    n_outputs: usize,
+) -> Result<usize, FuzzyError> {
+    if n_outputs == 0 {
+        return Err(FuzzyError::BadStructure(
+            "a rule base needs at least 1 output",
+        ));
+    }
+    if antecedents.is_empty() {
+        return Err(FuzzyError::BadStructure(
+            "a rule base needs at least 1 antecedent",
+        ));
+    }
+    let mut n_rules: usize = 1;
+    for (e, antecedent) in antecedents.iter().enumerate() {
+        if antecedent.input >= n_inputs {
+            return Err(FuzzyError::InputOutOfRange {
+                what: "antecedent",
+                index: antecedent.input,
+                n_inputs,
+            });
+        }
+        if antecedents[..e].iter().any(|a| a.input == antecedent.input) {
+            return Err(FuzzyError::RepeatedAntecedent(antecedent.input));
+        }
+        n_rules = n_rules
+            .checked_mul(antecedent.partition.n_terms())
+            .filter(|&n| n <= MAX_RULES)
+            .ok_or(FuzzyError::BadStructure(
+                "the grid has more rules than MAX_RULES",
+            ))?;
+    }
+    if let Consequent::TakagiSugeno { regressors } = consequent {
+        for regressor in regressors {
+            if regressor.input >= n_inputs {
+                return Err(FuzzyError::InputOutOfRange {
+                    what: "regressor",
+                    index: regressor.input,
+                    n_inputs,
+                });
+            }
+            if !regressor.scale.is_finite() {
+                return Err(FuzzyError::NonFinite {
+                    what: "regressor scale",
+                    value: regressor.scale,
+                });
+            }
+        }
+    }
+    Ok(n_rules)
+}
+
+impl TryFrom<RuleBaseData> for RuleBase {
+    type Error = FuzzyError;
+    fn try_from(data: RuleBaseData) -> Result<Self, FuzzyError> {
+        Self::from_data(data)
+    }
+}
+
+impl From<RuleBase> for RuleBaseData {
+    fn from(rb: RuleBase) -> Self {
+        Self {
+            n_inputs: rb.n_inputs,
+            antecedents: rb.antecedents,
+            consequent: rb.consequent,
+            n_outputs: rb.n_outputs,
+            params: rb.params,
+        }
+    }
+}
