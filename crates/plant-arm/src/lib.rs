@@ -1,1 +1,187 @@
-//! plant-arm
+//! Continuous-time plants, their zero-order-hold discretisation, and the
+//! 1-DOF robot arm under gravity of the paper (Section 4, eq. (11), Table 1).
+//!
+//! A [`Plant`] gives only its continuous dynamics `dx/dt = f(x, u)` and its
+//! actuator limits. [`Rk4`] turns it into the sampled system a digital
+//! controller sees: the input is saturated, held constant over one sample
+//! period (zero-order hold) and the dynamics are integrated by classical RK4
+//! with a fixed number of substeps.
+//!
+//! Key design decision: the actuator saturation lives in [`Rk4::step`], not
+//! in the controllers, so every controller (nominal, compensated, exploring)
+//! is limited by the same +-10 V whatever it requests; and the state is
+//! never wrapped, because `phi` is a continuous angle and the dynamics do not
+//! care (use [`wrap_angle`] for display or for periodic features). Fixed-step
+//! integration makes a sample a deterministic, allocation-free function of
+//! `(state, input)`, which a learning experiment of 240 000 samples needs.
+//!
+//! Accuracy of [`DEFAULT_SUBSTEPS`] = 16 (h = 1.875 ms): over 1.8 s
+//! closed-loop trials of Table 2's PD (Kp = 5, Kd = 0.5, saturated at
+//! +-10 V) from `[pi, 0]` to references 0, 0.5, 1, pi/2, 2, 2.5, 3 and pi rad,
+//! the largest state error against the same loop with 256 substeps is
+//! 2.7e-9 rad in angle (at reference 0, the worst case; 1.3e-9 rad at pi/2)
+//! and 2.3e-8 rad/s in velocity, measured by the test
+//! `default_substeps_meet_1e_8_rad_in_closed_loop`. The error falls as
+//! substeps^-4: 12 substeps give 8.5e-9 rad (no margin), 14 give 4.6e-9 rad,
+//! 8 give 4.3e-8 rad. Adding N(0, 9) V exploration to the PD changes the
+//! worst case at 16 substeps to 3.1e-9 rad. One sample costs 64 evaluations
+//! of eq. (11).
+//!
+//! ```
+//! use plant_arm::{Arm, ArmParams, Plant, Rk4, PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS};
+//!
+//! let arm = Arm::new(ArmParams::paper())?;
+//! let rk4 = Rk4::new(PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS)?;
+//! // Hanging down at rest, a PD pulls the arm towards the horizontal.
+//! let reference = std::f64::consts::FRAC_PI_2;
+//! let mut state = [std::f64::consts::PI, 0.0];
+//! for _ in 0..60 {
+//!     let voltage = 5.0 * (reference - state[0]) - 0.5 * state[1];
+//!     // The integrator clips the request to the +-10 V of the actuator.
+//!     state = rk4.step(&arm, &state, voltage);
+//! }
+//! // Gravity leaves the PD short of the reference (steady-state error).
+//! assert!(state[0] > reference + 0.3 && state[0] < reference + 1.0);
+//! assert_eq!(arm.saturate(25.0), 10.0);
+//! # Ok::<(), plant_arm::PlantError>(())
+//! ```
+
+mod arm;
+mod error;
+mod integrator;
+
+pub use arm::{Arm, ArmParams};
+pub use error::PlantError;
+pub use integrator::Rk4;
+
+/// Sample period of the paper, s (Table 2).
+pub const PAPER_SAMPLE_PERIOD: f64 = 0.03;
+
+/// Default RK4 substeps per sample: the smallest count whose closed-loop
+/// state error over a 1.8 s PD trial at [`PAPER_SAMPLE_PERIOD`] stays below
+/// 1e-8 rad with margin (see the crate docs for the measured figure).
+pub const DEFAULT_SUBSTEPS: usize = 16;
+
+/// A continuous-time plant `dx/dt = f(x, u)` with a scalar input.
+///
+/// One required method; the actuator model is provided.
+pub trait Plant<const N: usize> {
+    /// Continuous-time dynamics `dx/dt` at `state` for `input`, used as given
+    /// (no clipping here: [`Rk4::step`] saturates before it holds the input).
+    fn derivative(&self, state: &[f64; N], input: f64) -> [f64; N];
+
+    /// Actuator limits `(min, max)` of the input; unbounded by default.
+    fn input_limits(&self) -> (f64, f64) {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// The input the actuator actually delivers: `input` clamped to
+    /// [`Plant::input_limits`], see [`clamp_input`] (a NaN request delivers
+    /// zero). Never panics.
+    fn saturate(&self, input: f64) -> f64 {
+        clamp_input(input, self.input_limits())
+    }
+}
+
+/// Clamps `input` into `limits = (min, max)`: the one saturation rule of the
+/// workspace, shared by [`Plant::saturate`] and the controllers' input
+/// composition.
+///
+/// A NaN `input` is treated as "no command" and becomes `0.0` (then clamped,
+/// in case `0.0` lies outside the limits): an actuator cannot output NaN, and
+/// zero volts is what a motor driver does when its command is lost. Never
+/// panics, unlike [`f64::clamp`], even for NaN or inverted limits (the
+/// result is then unspecified but is never NaN unless a limit is).
+#[must_use]
+pub fn clamp_input(input: f64, limits: (f64, f64)) -> f64 {
+    let (min, max) = limits;
+    let input = if input.is_nan() { 0.0 } else { input };
+    if input < min {
+        min
+    } else if input > max {
+        max
+    } else {
+        input
+    }
+}
+
+/// Wraps `angle` (rad) into `[-pi, pi)`. NaN and infinities give NaN.
+///
+/// For users of the arm (display, periodic features); the plant itself never
+/// wraps its state.
+#[must_use]
+pub fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut shifted = (angle + PI).rem_euclid(TAU);
+    // rem_euclid can round up to exactly TAU for tiny negative arguments.
+    if shifted >= TAU {
+        shifted = 0.0;
+    }
+    shifted - PI
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::{PI, TAU};
+
+    use proptest::prelude::*;
+
+    use super::*;
+
+    struct Unbounded;
+    impl Plant<1> for Unbounded {
+        fn derivative(&self, _state: &[f64; 1], input: f64) -> [f64; 1] {
+            [input]
+        }
+    }
+
+    #[test]
+    fn default_limits_are_unbounded_and_nan_input_becomes_zero() {
+        assert_eq!(Unbounded.input_limits(), (f64::NEG_INFINITY, f64::INFINITY));
+        assert_eq!(Unbounded.saturate(1e300), 1e300);
+        assert_eq!(Unbounded.saturate(f64::NAN), 0.0);
+        assert_eq!(clamp_input(f64::NAN, (1.0, 2.0)), 1.0);
+        assert_eq!(clamp_input(f64::NAN, (-2.0, -1.0)), -1.0);
+        assert_eq!(clamp_input(f64::INFINITY, (-10.0, 10.0)), 10.0);
+        // Inverted or NaN limits must not panic.
+        let _ = clamp_input(3.0, (10.0, -10.0));
+        let _ = clamp_input(3.0, (f64::NAN, f64::NAN));
+    }
+
+    #[test]
+    fn wrap_angle_edge_cases() {
+        assert_eq!(wrap_angle(PI), -PI);
+        assert_eq!(wrap_angle(-PI), -PI);
+        assert_eq!(wrap_angle(0.0), 0.0);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+        assert!(wrap_angle(-1e-300) < PI);
+        assert!(wrap_angle(f64::NAN).is_nan());
+        assert!(wrap_angle(f64::INFINITY).is_nan());
+    }
+
+    proptest! {
+        #[test]
+        fn wrap_angle_is_in_range_and_preserves_the_direction(angle in -1e4..1e4f64) {
+            let wrapped = wrap_angle(angle);
+            prop_assert!((-PI..PI).contains(&wrapped), "{} -> {}", angle, wrapped);
+            // Same point on the circle, up to the rounding of angle + pi.
+            let turns = (angle - wrapped) / TAU;
+            prop_assert!((turns - turns.round()).abs() < 1e-12);
+        }
+
+        #[test]
+        fn saturate_stays_in_limits_and_is_idempotent(
+            input in prop::num::f64::ANY,
+            low in -100.0..0.0f64,
+            width in 0.0..100.0f64,
+        ) {
+            let limits = (low, low + width);
+            let clipped = clamp_input(input, limits);
+            prop_assert!(clipped >= limits.0 && clipped <= limits.1);
+            prop_assert_eq!(clamp_input(clipped, limits), clipped);
+            if input >= limits.0 && input <= limits.1 {
+                prop_assert_eq!(clipped, input);
+            }
+        }
+    }
+}

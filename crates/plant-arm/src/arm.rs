@@ -1,0 +1,430 @@
+//! The 1-DOF robot arm under gravity, eq. (11) of the paper.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Plant;
+use crate::error::{PlantError, finite, non_negative_finite, positive_finite};
+
+/// Physical parameters of the arm and its DC motor, SI units.
+///
+/// Unchecked: [`ArmParams::validate`] (called by [`Arm::new`]) turns it into a
+/// checked [`Arm`] or a [`PlantError`] naming the bad field.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmParams {
+    /// Arm inertia J about the joint, kg m^2. Positive.
+    pub inertia: f64,
+    /// Arm mass M, kg. Non-negative (zero removes gravity).
+    pub mass: f64,
+    /// Distance l from the joint to the centre of mass, m. Positive.
+    pub length: f64,
+    /// Gravitational acceleration g, m/s^2. Finite, any sign.
+    pub gravity: f64,
+    /// Viscous damping b of the joint, N m s. Non-negative.
+    pub damping: f64,
+    /// Motor torque constant K, N m / A (equal to the back-EMF constant,
+    /// V s / rad, in SI). Positive.
+    pub torque_constant: f64,
+    /// Rotor resistance R, ohm. Positive.
+    pub resistance: f64,
+    /// Actuator limit: the applied voltage is clipped to
+    /// `[-voltage_limit, voltage_limit]`, V. Positive.
+    pub voltage_limit: f64,
+}
+
+impl ArmParams {
+    /// Table 1 of the paper, with the +-10 V voltage limit of Section 4.
+    #[must_use]
+    pub fn paper() -> Self {
+        Self {
+            inertia: 1.91e-4,
+            mass: 5.50e-2,
+            length: 4.20e-2,
+            gravity: 9.81,
+            damping: 3e-6,
+            torque_constant: 5.36e-2,
+            resistance: 9.50,
+            voltage_limit: 10.0,
+        }
+    }
+
+    /// Checks every field; the first bad one is reported.
+    ///
+    /// # Errors
+    /// [`PlantError::NotPositiveFinite`] for `inertia`, `length`,
+    /// `torque_constant`, `resistance` or `voltage_limit`;
+    /// [`PlantError::NotNonNegativeFinite`] for `mass` or `damping`;
+    /// [`PlantError::NotFinite`] for `gravity`.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        positive_finite("inertia", self.inertia)?;
+        non_negative_finite("mass", self.mass)?;
+        positive_finite("length", self.length)?;
+        finite("gravity", self.gravity)?;
+        non_negative_finite("damping", self.damping)?;
+        positive_finite("torque_constant", self.torque_constant)?;
+        positive_finite("resistance", self.resistance)?;
+        positive_finite("voltage_limit", self.voltage_limit)?;
+        Ok(())
+    }
+}
+
+/// The 1-DOF robot arm of Section 4, eq. (11):
+///
+/// `J phi_ddot = M g l sin(phi) - (b + K^2/R) phi_dot + (K/R) v`.
+///
+/// State `[phi, phi_dot]`: `phi` in rad, measured clockwise from upright
+/// (`0` upright, `pi` hanging down), `phi_dot` in rad/s. Input: motor voltage
+/// `v` in V, limited to `[-voltage_limit, voltage_limit]` by
+/// [`Plant::saturate`]. The plant never wraps `phi`: it is a continuous
+/// angle, use [`crate::wrap_angle`] to display it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    params: ArmParams,
+    /// M g l, N m.
+    gravity_amplitude: f64,
+    /// b + K^2/R: viscous plus back-EMF friction, N m s.
+    friction: f64,
+    /// K/R, N m / V.
+    motor_gain: f64,
+}
+
+impl Arm {
+    /// A checked arm.
+    ///
+    /// # Errors
+    /// Whatever [`ArmParams::validate`] reports.
+    pub fn new(params: ArmParams) -> Result<Self, PlantError> {
+        params.validate()?;
+        Ok(Self::from_checked(params))
+    }
+
+    /// The arm of Table 1 ([`ArmParams::paper`]).
+    #[must_use]
+    pub fn paper() -> Self {
+        Self::from_checked(ArmParams::paper())
+    }
+
+    fn from_checked(params: ArmParams) -> Self {
+        debug_assert!(params.validate().is_ok());
+        let motor_gain = params.torque_constant / params.resistance;
+        Self {
+            params,
+            gravity_amplitude: params.mass * params.gravity * params.length,
+            friction: params.damping + params.torque_constant * motor_gain,
+            motor_gain,
+        }
+    }
+
+    /// The validated parameters.
+    #[must_use]
+    pub fn params(&self) -> &ArmParams {
+        &self.params
+    }
+
+    /// Gravity torque `M g l sin(phi)` at angle `phi` (rad), N m. Positive
+    /// torque accelerates `phi` upwards, i.e. away from upright for
+    /// `phi` in `(0, pi)`.
+    #[must_use]
+    pub fn gravity_torque(&self, phi: f64) -> f64 {
+        self.gravity_amplitude * phi.sin()
+    }
+
+    /// The exact gravity feed-forward `-(R/K) M g l sin(phi)`, V: the voltage
+    /// that holds the arm at rest at `phi` (rad). About `-4.0 sin(phi)` V for
+    /// Table 1. Unsaturated.
+    #[must_use]
+    pub fn gravity_compensation_voltage(&self, phi: f64) -> f64 {
+        -self.gravity_torque(phi) / self.motor_gain
+    }
+
+    /// Motor gain `K/R`: torque per volt at standstill, N m / V.
+    #[must_use]
+    pub fn motor_gain(&self) -> f64 {
+        self.motor_gain
+    }
+
+    /// Total viscous friction `b + K^2/R` (joint damping plus back-EMF), N m s.
+    #[must_use]
+    pub fn friction(&self) -> f64 {
+        self.friction
+    }
+
+    /// Mechanical energy `J phi_dot^2 / 2 + M g l cos(phi)`, J, relative to the
+    /// horizontal. Conserved when friction is zero and no voltage is applied.
+    #[must_use]
+    pub fn mechanical_energy(&self, state: &[f64; 2]) -> f64 {
+        0.5 * self.params.inertia * state[1] * state[1] + self.gravity_amplitude * state[0].cos()
+    }
+}
+
+impl Plant<2> for Arm {
+    fn derivative(&self, state: &[f64; 2], input: f64) -> [f64; 2] {
+        let [phi, phi_dot] = *state;
+        let torque = self.gravity_torque(phi) - self.friction * phi_dot + self.motor_gain * input;
+        [phi_dot, torque / self.params.inertia]
+    }
+
+    fn input_limits(&self) -> (f64, f64) {
+        (-self.params.voltage_limit, self.params.voltage_limit)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::{DEFAULT_SUBSTEPS, PAPER_SAMPLE_PERIOD, Rk4};
+
+    #[test]
+    fn paper_parameters_are_valid_and_match_the_notes() {
+        let arm = Arm::new(ArmParams::paper()).expect("Table 1 is valid");
+        assert_eq!(arm, Arm::paper());
+        // PAPER-NOTES.md: M g l ~ 0.0227 N m, K/R ~ 0.00564 N m / V, and the
+        // feed-forward amplitude (R/K) M g l ~ 4.0 V.
+        assert!((arm.gravity_torque(PI / 2.0) - 0.022_66).abs() < 1e-5);
+        assert!((arm.motor_gain() - 0.005_642).abs() < 1e-6);
+        assert!((arm.gravity_compensation_voltage(PI / 2.0) + 4.016).abs() < 1e-3);
+        assert_eq!(arm.input_limits(), (-10.0, 10.0));
+    }
+
+    #[test]
+    fn bad_parameters_give_named_errors() {
+        type Corruption = fn(&mut ArmParams);
+        let cases: [(Corruption, PlantError); 9] = [
+            (
+                |p| p.inertia = -1.0,
+                PlantError::NotPositiveFinite {
+                    field: "inertia",
+                    value: -1.0,
+                },
+            ),
+            (
+                |p| p.mass = -0.5,
+                PlantError::NotNonNegativeFinite {
+                    field: "mass",
+                    value: -0.5,
+                },
+            ),
+            (
+                |p| p.length = 0.0,
+                PlantError::NotPositiveFinite {
+                    field: "length",
+                    value: 0.0,
+                },
+            ),
+            (
+                |p| p.gravity = f64::INFINITY,
+                PlantError::NotFinite {
+                    field: "gravity",
+                    value: f64::INFINITY,
+                },
+            ),
+            (
+                |p| p.damping = -1e-6,
+                PlantError::NotNonNegativeFinite {
+                    field: "damping",
+                    value: -1e-6,
+                },
+            ),
+            (
+                |p| p.torque_constant = 0.0,
+                PlantError::NotPositiveFinite {
+                    field: "torque_constant",
+                    value: 0.0,
+                },
+            ),
+            (
+                |p| p.resistance = f64::NEG_INFINITY,
+                PlantError::NotPositiveFinite {
+                    field: "resistance",
+                    value: f64::NEG_INFINITY,
+                },
+            ),
+            (
+                |p| p.voltage_limit = -10.0,
+                PlantError::NotPositiveFinite {
+                    field: "voltage_limit",
+                    value: -10.0,
+                },
+            ),
+            (
+                |p| p.mass = f64::INFINITY,
+                PlantError::NotNonNegativeFinite {
+                    field: "mass",
+                    value: f64::INFINITY,
+                },
+            ),
+        ];
+        for (corrupt, expected) in cases {
+            let mut params = ArmParams::paper();
+            corrupt(&mut params);
+            assert_eq!(Arm::new(params), Err(expected));
+        }
+        let mut params = ArmParams::paper();
+        params.inertia = f64::NAN;
+        assert!(matches!(
+            Arm::new(params),
+            Err(PlantError::NotPositiveFinite {
+                field: "inertia",
+                value
+            }) if value.is_nan()
+        ));
+        let mut massless = ArmParams::paper();
+        massless.mass = 0.0;
+        assert_eq!(
+            Arm::new(massless).map(|arm| arm.gravity_torque(1.0)),
+            Ok(0.0)
+        );
+    }
+
+    #[test]
+    fn params_deserialize_and_reject_unknown_fields() {
+        use serde::de::value::{Error, MapDeserializer};
+        let fields = [
+            ("inertia", 1.91e-4),
+            ("mass", 5.50e-2),
+            ("length", 4.20e-2),
+            ("gravity", 9.81),
+            ("damping", 3e-6),
+            ("torque_constant", 5.36e-2),
+            ("resistance", 9.50),
+            ("voltage_limit", 10.0),
+        ];
+        let params =
+            ArmParams::deserialize(MapDeserializer::<_, Error>::new(fields.into_iter())).unwrap();
+        assert_eq!(params, ArmParams::paper());
+
+        let with_typo = fields.into_iter().chain([("inertiaa", 1.0)]);
+        let error =
+            ArmParams::deserialize(MapDeserializer::<_, Error>::new(with_typo)).unwrap_err();
+        assert!(error.to_string().contains("inertiaa"), "{error}");
+    }
+
+    #[test]
+    fn gravity_compensation_holds_the_arm_at_rest() {
+        let arm = Arm::paper();
+        for phi in [0.3, 1.0, PI / 2.0, 2.5, 3.0] {
+            let voltage = arm.gravity_compensation_voltage(phi);
+            assert!(arm.derivative(&[phi, 0.0], voltage)[1].abs() < 1e-12);
+        }
+    }
+
+    /// With no damping and no voltage the arm is a frictionless pendulum and
+    /// its mechanical energy is an invariant. The back-EMF term K^2/R cannot
+    /// be switched off with a valid torque constant, so K = 1e-9 N m/A makes
+    /// it 1e-18 N m s: its dissipation (below 1e-16 W) is far below the
+    /// tolerance. The swing from phi = 0.3 passes the bottom at ~14 rad/s;
+    /// RK4 is not symplectic, so energy drifts as h^4: 4.2e-9 of M g l over
+    /// these 6 s with the default substeps.
+    #[test]
+    fn unforced_undamped_arm_conserves_energy() {
+        let arm = Arm::new(ArmParams {
+            damping: 0.0,
+            torque_constant: 1e-9,
+            resistance: 1.0,
+            ..ArmParams::paper()
+        })
+        .unwrap();
+        let rk4 = Rk4::paper();
+        let mut state = [0.3, 0.0];
+        let initial_energy = arm.mechanical_energy(&state);
+        let mut max_drift: f64 = 0.0;
+        let mut max_speed: f64 = 0.0;
+        for _ in 0..200 {
+            state = rk4.step(&arm, &state, 0.0);
+            max_drift = max_drift.max((arm.mechanical_energy(&state) - initial_energy).abs());
+            max_speed = max_speed.max(state[1].abs());
+        }
+        assert!(max_speed > 10.0, "the test must exercise a fast swing");
+        let energy_scale = arm.gravity_torque(PI / 2.0);
+        assert!(
+            max_drift < 1e-8 * energy_scale,
+            "relative energy drift {}",
+            max_drift / energy_scale
+        );
+    }
+
+    /// Closed-loop PD of Table 2 (Kp = 5, Kd = 0.5), saturated at +-10 V.
+    fn pd_trial(rk4: &Rk4, reference: f64, n_samples: usize) -> Vec<[f64; 2]> {
+        let arm = Arm::paper();
+        let mut state = [PI, 0.0];
+        let mut trajectory = vec![state];
+        for _ in 0..n_samples {
+            let voltage = 5.0 * (reference - state[0]) - 0.5 * state[1];
+            state = rk4.step(&arm, &state, voltage);
+            trajectory.push(state);
+        }
+        trajectory
+    }
+
+    /// Largest `(angle, velocity)` error over 1.8 s closed-loop PD trials from
+    /// `[pi, 0]` with `substeps`, against the same loop with 16 times more.
+    fn closed_loop_error(substeps: usize) -> (f64, f64) {
+        let n_samples = 60; // 1.8 s at 0.03 s
+        let coarse = Rk4::new(PAPER_SAMPLE_PERIOD, substeps).unwrap();
+        let fine = Rk4::new(PAPER_SAMPLE_PERIOD, 16 * substeps).unwrap();
+        let (mut angle_error, mut velocity_error): (f64, f64) = (0.0, 0.0);
+        for reference in [0.0, 0.5, 1.0, PI / 2.0, 2.0, 2.5, 3.0, PI] {
+            let a = pd_trial(&coarse, reference, n_samples);
+            let b = pd_trial(&fine, reference, n_samples);
+            for (x, y) in a.iter().zip(&b) {
+                angle_error = angle_error.max((x[0] - y[0]).abs());
+                velocity_error = velocity_error.max((x[1] - y[1]).abs());
+            }
+        }
+        (angle_error, velocity_error)
+    }
+
+    /// The figures quoted in the crate docs for [`DEFAULT_SUBSTEPS`].
+    #[test]
+    fn default_substeps_meet_1e_8_rad_in_closed_loop() {
+        let (angle_error, velocity_error) = closed_loop_error(DEFAULT_SUBSTEPS);
+        assert!(angle_error <= 1e-8, "angle error {angle_error:e} rad");
+        // Keeps the figures in the crate docs true.
+        assert!(
+            (2.5e-9..2.9e-9).contains(&angle_error),
+            "angle error {angle_error:e} rad: update the crate docs"
+        );
+        assert!(
+            (2.1e-8..2.5e-8).contains(&velocity_error),
+            "velocity error {velocity_error:e} rad/s: update the crate docs"
+        );
+        // Fewer substeps would leave no margin below 1e-8 rad.
+        let (angle_error_12, _) = closed_loop_error(12);
+        assert!(
+            angle_error_12 > 0.8e-8,
+            "12 substeps: {angle_error_12:e} rad"
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn derivative_is_equation_11(
+            phi in -10.0..10.0f64,
+            phi_dot in -30.0..30.0f64,
+            voltage in -20.0..20.0f64,
+        ) {
+            let p = ArmParams::paper();
+            let arm = Arm::paper();
+            let expected = (p.mass * p.gravity * p.length * phi.sin()
+                - (p.damping + p.torque_constant * p.torque_constant / p.resistance) * phi_dot
+                + p.torque_constant / p.resistance * voltage)
+                / p.inertia;
+            let [velocity, acceleration] = arm.derivative(&[phi, phi_dot], voltage);
+            prop_assert_eq!(velocity, phi_dot);
+            prop_assert!((acceleration - expected).abs() <= 1e-12 * (1.0 + expected.abs()));
+        }
+
+        #[test]
+        fn saturation_clips_to_the_voltage_limit(voltage in -1e3..1e3f64) {
+            let applied = Arm::paper().saturate(voltage);
+            prop_assert!((-10.0..=10.0).contains(&applied));
+            if voltage.abs() <= 10.0 {
+                prop_assert_eq!(applied, voltage);
+            }
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! The crate's one error type.
+
+/// Why a plant or integrator could not be constructed.
+///
+/// Every variant names the offending field and its value, so a bad
+/// configuration file can be fixed from the message alone.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlantError {
+    /// A parameter that must be strictly positive and finite was not.
+    #[error("{field}: must be positive and finite, got {value}")]
+    NotPositiveFinite {
+        /// Name of the field, as spelled in the configuration.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A parameter that must be non-negative and finite was not.
+    #[error("{field}: must be non-negative and finite, got {value}")]
+    NotNonNegativeFinite {
+        /// Name of the field, as spelled in the configuration.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A parameter that must be finite (any sign) was NaN or infinite.
+    #[error("{field}: must be finite, got {value}")]
+    NotFinite {
+        /// Name of the field, as spelled in the configuration.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// The integrator was asked for zero substeps per sample.
+    #[error("substeps: must be at least 1, got {value}")]
+    ZeroSubsteps {
+        /// The rejected number of substeps.
+        value: usize,
+    },
+}
+
+/// Checks `value > 0` and finite.
+pub(crate) fn positive_finite(field: &'static str, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::NotPositiveFinite { field, value })
+    }
+}
+
+/// Checks `value >= 0` and finite.
+pub(crate) fn non_negative_finite(field: &'static str, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::NotNonNegativeFinite { field, value })
+    }
+}
+
+/// Checks that `value` is neither NaN nor infinite.
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlantError::NotFinite { field, value })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_lowercase_and_name_field_and_value() {
+        let error = PlantError::NotPositiveFinite {
+            field: "inertia",
+            value: -1.0,
+        };
+        assert_eq!(
+            error.to_string(),
+            "inertia: must be positive and finite, got -1"
+        );
+        assert_eq!(
+            PlantError::ZeroSubsteps { value: 0 }.to_string(),
+            "substeps: must be at least 1, got 0"
+        );
+        assert_eq!(
+            non_negative_finite("damping", f64::NAN)
+                .unwrap_err()
+                .to_string(),
+            "damping: must be non-negative and finite, got NaN"
+        );
+        assert_eq!(
+            finite("gravity", f64::INFINITY).unwrap_err().to_string(),
+            "gravity: must be finite, got inf"
+        );
+    }
+
+    #[test]
+    fn checks_accept_and_reject_the_boundaries() {
+        assert!(positive_finite("x", f64::MIN_POSITIVE).is_ok());
+        assert!(positive_finite("x", 0.0).is_err());
+        assert!(positive_finite("x", f64::INFINITY).is_err());
+        assert!(non_negative_finite("x", 0.0).is_ok());
+        assert!(non_negative_finite("x", -0.0).is_ok());
+        assert!(non_negative_finite("x", -f64::MIN_POSITIVE).is_err());
+        assert!(finite("x", -1e300).is_ok());
+        assert!(finite("x", f64::NEG_INFINITY).is_err());
+    }
+}
