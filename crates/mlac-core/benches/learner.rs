@@ -1,1 +1,3 @@
+//! Criterion benches of the learner (filled in below).
+
 fn main() {}

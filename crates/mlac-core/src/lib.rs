@@ -1,1 +1,49 @@
-//! mlac-core
+//! The model-learning actor-critic (MLAC) compensator with a hierarchical, reference-aware
+//! fuzzy critic: Sect. 2.2 and Sect. 3 of the paper, Algorithm 1.
+//!
+//! A nominal controller does the job roughly; this crate learns an additive compensation for
+//! what it cannot reject. The [`Learner`] holds three fuzzy approximators from `fuzzy-sets`: an
+//! actor `π(φ)` (singleton), a process model `f̂(x, u)` (Takagi–Sugeno) learned on-line, and a
+//! hierarchical critic of individual value functions `W_j` for references `c_j`, aggregated over
+//! the reference angle so that one learner serves any constant reference. The actor follows
+//! `∇ₓV ∇ᵤf̂ ∇θπ` (MLAC) or, as an alternative, `δ Δu ∇θπ` (standard actor-critic, eq. (8)).
+//!
+//! Key design decision: the learner knows neither the plant nor the nominal controller. The
+//! caller's loop hands it the measured state, the reference and the compensation that actually
+//! reached the plant; it returns the next compensation. Every choice the paper leaves open is a
+//! field of [`LearnerConfig`], whose [`LearnerConfig::paper`] preset is Table 2.
+//!
+//! ```
+//! use mlac_core::{Learner, LearnerConfig};
+//!
+//! let mut learner = Learner::new(LearnerConfig::paper(), 7)?;
+//! let reference = [1.0, 0.0];
+//! let mut state = [std::f64::consts::PI, 0.0];
+//! let mut compensation = learner.begin_trial(&state, &reference)?;
+//! for _ in 0..10 {
+//!     // A stand-in plant: the caller's own plant, nominal controller and saturation go here.
+//!     let applied = compensation.clamp(-10.0, 10.0);
+//!     state = [state[0] - 0.01, -0.3 + 0.01 * applied];
+//!     compensation = learner.step(&state, &reference, applied)?;
+//! }
+//! let deployed = learner.compensator().compensation(&[1.0, 0.0]);
+//! assert!(deployed.abs() <= 10.0);
+//! # Ok::<(), mlac_core::LearnerError>(())
+//! ```
+
+mod compensator;
+mod config;
+mod error;
+mod learner;
+mod reward;
+mod td;
+
+pub use compensator::Compensator;
+pub use config::{
+    ActorConfig, Algorithm, CriticConfig, LearnerConfig, ModelConfig, ModelInit, ModelInput,
+    PartitionConfig, RegressorScaling, TraceOrder, ValueGradient,
+};
+pub use error::LearnerError;
+pub use learner::Learner;
+pub use reward::paper_reward;
+pub use td::TdLambda;

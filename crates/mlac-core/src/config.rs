@@ -1,0 +1,399 @@
+//! Learner configuration: the paper's Table 2 as a named preset, the implementation choices
+//! the paper leaves open as explicit options, and validation that names the bad field.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+
+use crate::LearnerError;
+
+/// An equidistant partition of Gaussian membership functions `exp(-(x - c)^2 / (2 width))`
+/// over `[min, max]`, with the first and last centres on the interval's ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartitionConfig {
+    /// Left end of the domain, where the first centre sits (unit of the variable).
+    pub min: f64,
+    /// Right end of the domain, where the last centre sits (unit of the variable).
+    pub max: f64,
+    /// Number of membership functions, at least 1.
+    pub n_terms: usize,
+    /// Gaussian width parameter s2 of the paper (a variance: unit of the variable squared).
+    pub width: f64,
+}
+
+/// Which learner drives the actor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Model-learning actor-critic, Sect. 2.2 and Algorithm 1: the actor follows
+    /// `∇ₓV(x_{k+1}) ∇ᵤf̂(x_k, u_k) ∇θπ(x_k)`.
+    Mlac,
+    /// Standard actor-critic, eq. (8): the actor follows `δ_k Δu_k ∇θπ(x_k)`, with `δ_k` the
+    /// TD error of the aggregated critic `V`.
+    StandardActorCritic,
+}
+
+/// When the current gradient enters the eligibility trace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TraceOrder {
+    /// Standard accumulating trace: `ζ_k = λγ ζ_{k-1} + ∇θW(x_k)`, then `θ += α δ_k ζ_k`,
+    /// so the TD error `δ_k` also corrects `W(x_k)`, the value it is the error of.
+    Accumulating,
+    /// Algorithm 1 lines 15–16 read literally: `θ += α δ_k ζ_k`, then
+    /// `ζ_{k+1} = λγ ζ_k + ∇θW(x_k)`; `δ_k` is credited to `x_{k-1}, x_{k-2}, …` only.
+    Literal,
+}
+
+/// What the process model sees as its input `u`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelInput {
+    /// The compensation that reached the plant after the actuator saturated the total voltage
+    /// (applied voltage minus nominal voltage), exploration included.
+    Applied,
+    /// The compensation the learner asked for (actor output plus exploration), before saturation.
+    Commanded,
+}
+
+/// How `∇ₓV` of the critic is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValueGradient {
+    /// Exact gradient: consequent slopes plus the derivative of the normalised degrees of
+    /// fulfilment with respect to the antecedent inputs.
+    Full,
+    /// Consequent slopes only, `Σ ω_i ∂(β_iᵀ[x; 1])/∂x`: drops the membership derivative.
+    ConsequentOnly,
+}
+
+/// How the Takagi–Sugeno consequent regressor is scaled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RegressorScaling {
+    /// The raw regressor of the paper, e.g. `[φ - c_j, φ̇, 1]`.
+    Raw,
+    /// Each regressor entry divided by the half-width of its domain (`π` rad for angles,
+    /// `8π` rad/s for the velocity, `input_scale` V for the model input), so every entry is
+    /// of order one and the TD step `α ‖∇θW‖²` stays bounded. The function class is the same.
+    Domain,
+}
+
+/// Initial parameters of the process model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelInit {
+    /// All consequent parameters zero.
+    Zero,
+    /// Every rule starts as the kinematic prior `φ_{k+1} = φ_k + T_s φ̇_k`, `φ̇_{k+1} = φ̇_k`,
+    /// with no knowledge of the input (`∂f̂/∂u = 0`).
+    Kinematic,
+}
+
+/// Actor: singleton fuzzy model over the angle; its output is the compensation voltage (V).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActorConfig {
+    /// Learning rate `α_a` of eq. (7).
+    pub learning_rate: f64,
+    /// Partition of the angle φ (rad).
+    pub phi: PartitionConfig,
+    /// Bound (V) on the magnitude of the compensation the actor may output.
+    pub output_bound: f64,
+}
+
+/// Process model: Takagi–Sugeno model over the angle with affine consequents in `[φ, φ̇, u, 1]`,
+/// predicting the next state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Learning rate `α_p` of eq. (9).
+    pub learning_rate: f64,
+    /// Partition of the angle φ (rad).
+    pub phi: PartitionConfig,
+    /// Scaling of the consequent regressor.
+    pub regressor: RegressorScaling,
+    /// Scale (V) of the input entry of the regressor under [`RegressorScaling::Domain`].
+    pub input_scale: f64,
+    /// Initial consequent parameters.
+    pub initial: ModelInit,
+}
+
+/// Hierarchical critic, Sect. 3.3: individual critics `W_j` over `(φ - c_j, φ̇)`, aggregated by
+/// Gaussian terms over the reference angle whose centres are the `c_j`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriticConfig {
+    /// Learning rate `α_c` of eq. (5), in (0, 1].
+    pub learning_rate: f64,
+    /// Partition of the angle error `φ - c_j` (rad).
+    pub phi: PartitionConfig,
+    /// Partition of the angular velocity φ̇ (rad/s).
+    pub phi_dot: PartitionConfig,
+    /// Partition of the reference angle φ_r (rad); its centres are the references `c_j`.
+    pub reference: PartitionConfig,
+    /// Scaling of the consequent regressor `[φ - c_j, φ̇, 1]`.
+    pub regressor: RegressorScaling,
+}
+
+/// Full learner configuration. [`LearnerConfig::paper`] is Table 2 of the paper with the
+/// choices documented in `docs/paper-deviations.md`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerConfig {
+    /// Which actor update to use.
+    pub algorithm: Algorithm,
+    /// Sample period `T_s` (s); used by the kinematic model prior.
+    pub sample_period: f64,
+    /// Reward discount `γ` in [0, 1).
+    pub discount: f64,
+    /// Eligibility-trace decay `λ` in [0, 1].
+    pub trace_decay: f64,
+    /// Variance `σ²` (V²) of the Gaussian exploration `Δu`.
+    pub exploration_variance: f64,
+    /// Actor.
+    pub actor: ActorConfig,
+    /// Process model.
+    pub model: ModelConfig,
+    /// Hierarchical critic.
+    pub critic: CriticConfig,
+    /// Order of trace update and parameter update.
+    pub trace_order: TraceOrder,
+    /// Clear the eligibility traces at the start of every trial.
+    pub reset_traces_each_trial: bool,
+    /// Input the process model is identified with.
+    pub model_input: ModelInput,
+    /// Update the actor on samples where saturation clipped the compensation. The true
+    /// `∂x_{k+1}/∂u` is zero there, so the default skips those updates.
+    pub actor_update_when_clipped: bool,
+    /// Wrap angle errors `φ - c_j` (critic input and rewards) into `[-π, π)`.
+    pub wrap_angle_error: bool,
+    /// How `∇ₓV` is computed.
+    pub value_gradient: ValueGradient,
+}
+
+impl LearnerConfig {
+    /// Table 2 of the paper: `T_s = 0.03` s, `γ = 0.97`, `λ = 0.65`, `σ² = 9`;
+    /// model `α_p = 0.008`, 9 terms of width 0.1 on `[-π, π]`; critic `α_c = 0.08`, 9 × 11 terms
+    /// of widths 0.1 and 10 on `[-π, π] × [-8π, 8π]`, 5 reference terms of width 0.08 on
+    /// `[0, π]`; actor `α_a = 0.008`, 9 terms of width 0.1 on `[-π, π]`. The fields the paper
+    /// does not fix take the values argued for in `docs/paper-deviations.md`.
+    pub fn paper() -> Self {
+        let angle = PartitionConfig {
+            min: -PI,
+            max: PI,
+            n_terms: 9,
+            width: 0.1,
+        };
+        Self {
+            algorithm: Algorithm::Mlac,
+            sample_period: 0.03,
+            discount: 0.97,
+            trace_decay: 0.65,
+            exploration_variance: 9.0,
+            actor: ActorConfig {
+                learning_rate: 0.008,
+                phi: angle,
+                output_bound: 10.0,
+            },
+            model: ModelConfig {
+                learning_rate: 0.008,
+                phi: angle,
+                regressor: RegressorScaling::Raw,
+                input_scale: 10.0,
+                initial: ModelInit::Kinematic,
+            },
+            critic: CriticConfig {
+                learning_rate: 0.08,
+                phi: angle,
+                phi_dot: PartitionConfig {
+                    min: -8.0 * PI,
+                    max: 8.0 * PI,
+                    n_terms: 11,
+                    width: 10.0,
+                },
+                reference: PartitionConfig {
+                    min: 0.0,
+                    max: PI,
+                    n_terms: 5,
+                    width: 0.08,
+                },
+                regressor: RegressorScaling::Domain,
+            },
+            trace_order: TraceOrder::Accumulating,
+            reset_traces_each_trial: true,
+            model_input: ModelInput::Applied,
+            actor_update_when_clipped: false,
+            wrap_angle_error: true,
+            value_gradient: ValueGradient::Full,
+        }
+    }
+
+    /// Checks every value against its range; the error names the field path and the value.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        positive("sample_period", self.sample_period)?;
+        in_range("discount", self.discount, 0.0, 1.0, false)?;
+        in_range("trace_decay", self.trace_decay, 0.0, 1.0, true)?;
+        if !(self.exploration_variance.is_finite() && self.exploration_variance >= 0.0) {
+            return Err(LearnerError::config(
+                "exploration_variance",
+                format!(
+                    "must be finite and non-negative, got {}",
+                    self.exploration_variance
+                ),
+            ));
+        }
+        positive("actor.learning_rate", self.actor.learning_rate)?;
+        self.actor.phi.validate("actor.phi")?;
+        positive("actor.output_bound", self.actor.output_bound)?;
+        positive("model.learning_rate", self.model.learning_rate)?;
+        self.model.phi.validate("model.phi")?;
+        positive("model.input_scale", self.model.input_scale)?;
+        in_range(
+            "critic.learning_rate",
+            self.critic.learning_rate,
+            0.0,
+            1.0,
+            true,
+        )?;
+        positive("critic.learning_rate", self.critic.learning_rate)?;
+        self.critic.phi.validate("critic.phi")?;
+        self.critic.phi_dot.validate("critic.phi_dot")?;
+        self.critic.reference.validate("critic.reference")?;
+        Ok(())
+    }
+}
+
+impl PartitionConfig {
+    /// Checks the partition; `path` prefixes the field names in the error.
+    pub fn validate(&self, path: &str) -> Result<(), LearnerError> {
+        if !self.min.is_finite() {
+            return Err(LearnerError::config(
+                format!("{path}.min"),
+                format!("must be finite, got {}", self.min),
+            ));
+        }
+        if !self.max.is_finite() {
+            return Err(LearnerError::config(
+                format!("{path}.max"),
+                format!("must be finite, got {}", self.max),
+            ));
+        }
+        if self.min >= self.max {
+            return Err(LearnerError::config(
+                format!("{path}.max"),
+                format!("must be greater than min ({}), got {}", self.min, self.max),
+            ));
+        }
+        if self.n_terms == 0 {
+            return Err(LearnerError::config(
+                format!("{path}.n_terms"),
+                "must be at least 1, got 0",
+            ));
+        }
+        positive(&format!("{path}.width"), self.width)
+    }
+
+    /// Half the length of the domain: the scale of this variable under [`RegressorScaling::Domain`].
+    pub fn half_range(&self) -> f64 {
+        0.5 * (self.max - self.min)
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<(), LearnerError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(LearnerError::config(
+            field,
+            format!("must be positive and finite, got {value}"),
+        ))
+    }
+}
+
+fn in_range(
+    field: &str,
+    value: f64,
+    low: f64,
+    high: f64,
+    high_inclusive: bool,
+) -> Result<(), LearnerError> {
+    let below_high = if high_inclusive {
+        value <= high
+    } else {
+        value < high
+    };
+    if value.is_finite() && value >= low && below_high {
+        Ok(())
+    } else {
+        let close = if high_inclusive { ']' } else { ')' };
+        Err(LearnerError::config(
+            field,
+            format!("must be in [{low}, {high}{close}, got {value}"),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_preset_is_valid() {
+        assert_eq!(LearnerConfig::paper().validate(), Ok(()));
+    }
+
+    #[test]
+    fn zero_terms_names_the_field() {
+        let mut config = LearnerConfig::paper();
+        config.critic.phi.n_terms = 0;
+        let err = config.validate().unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "critic.phi.n_terms: must be at least 1, got 0"
+        );
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_their_path() {
+        type Mutation = fn(&mut LearnerConfig);
+        let cases: Vec<(Mutation, &str)> = vec![
+            (|c| c.discount = 1.0, "discount"),
+            (|c| c.trace_decay = -0.1, "trace_decay"),
+            (
+                |c| c.exploration_variance = f64::NAN,
+                "exploration_variance",
+            ),
+            (|c| c.actor.learning_rate = 0.0, "actor.learning_rate"),
+            (|c| c.model.phi.width = -1.0, "model.phi.width"),
+            (
+                |c| c.critic.phi_dot.max = c.critic.phi_dot.min,
+                "critic.phi_dot.max",
+            ),
+            (
+                |c| c.critic.reference.min = f64::INFINITY,
+                "critic.reference.min",
+            ),
+            (|c| c.critic.learning_rate = 1.5, "critic.learning_rate"),
+            (|c| c.sample_period = 0.0, "sample_period"),
+            (|c| c.actor.output_bound = f64::NAN, "actor.output_bound"),
+        ];
+        for (mutate, field) in cases {
+            let mut config = LearnerConfig::paper();
+            mutate(&mut config);
+            match config.validate() {
+                Err(LearnerError::InvalidConfig { field: got, .. }) => assert_eq!(got, field),
+                other => panic!("{field}: expected InvalidConfig, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_fields_are_refused() {
+        let mut value = serde_json::to_value(LearnerConfig::paper()).unwrap();
+        value["critic"]["phi"]["n_term"] = serde_json::json!(3);
+        let err = serde_json::from_value::<LearnerConfig>(value).unwrap_err();
+        assert!(err.to_string().contains("n_term"), "{err}");
+    }
+}

@@ -1,0 +1,616 @@
+//! The learner of Algorithm 1: actor, process model and hierarchical critic, updated on-line.
+
+use fuzzy_sets::{Antecedent, Consequent, Firing, Partition, Regressor, RuleBase};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
+    TdLambda, ValueGradient, paper_reward,
+};
+
+/// Index of the angle in the state `[φ, φ̇]`.
+const ANGLE: usize = 0;
+/// Index of the angular velocity in the state.
+const VELOCITY: usize = 1;
+/// Index of the model input `u` in the model's input vector `[φ, φ̇, u]`.
+const MODEL_INPUT: usize = 2;
+
+/// What the learner remembers of the current trial: the last state `x_k` and what it asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrialState {
+    state: [f64; 2],
+    actor_output: f64,
+    exploration: f64,
+}
+
+/// Everything that defines the learner and its future: saved and loaded by serde.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LearnerState {
+    config: LearnerConfig,
+    actor: RuleBase,
+    model: RuleBase,
+    critics: Vec<RuleBase>,
+    traces: Vec<f64>,
+    rng: ChaCha8Rng,
+    steps: u64,
+    trial: Option<TrialState>,
+}
+
+/// Per-step scratch, derived from the state; rebuilt on load.
+#[derive(Debug, Clone)]
+struct Buffers {
+    actor_now: Firing,
+    actor_next: Firing,
+    actor_greedy: Firing,
+    model: Firing,
+    critic_now: Vec<Firing>,
+    critic_next: Vec<Firing>,
+    aggregation: Vec<f64>,
+    aggregation_derivative: Vec<f64>,
+    centers: Vec<f64>,
+    reference: Partition,
+}
+
+/// The model-learning actor-critic compensator of Algorithm 1, for a plant with state
+/// `x = [φ, φ̇]` (position in rad, velocity in rad/s) tracking a constant reference
+/// `x_r = [φ_r, 0]`, and a scalar compensation voltage added to the nominal controller's.
+///
+/// * actor `π(φ)`: singleton fuzzy model over φ, output in V (Sect. 3.1);
+/// * process model `f̂(x, u)`: Takagi–Sugeno over φ with consequents affine in `[φ, φ̇, u]`,
+///   predicting `x_{k+1}` of the closed loop (process and nominal controller), eq. (9), Sect. 3.2;
+/// * critic: `K^v` individual critics `W_j(x - c_j)`, Takagi–Sugeno over `(φ - c_j, φ̇)`, each
+///   learning by TD(λ) from its own reward `ρ(φ - c_j)`, aggregated by normalised Gaussian terms
+///   over `φ_r`: `V(x - x_r, x_r) = Σ_j ν_j(φ_r) W_j(x - c_j)` (Sect. 3.3–3.4, Fig. 2).
+///
+/// The loop calls [`Learner::begin_trial`] at a trial's first state, adds the returned
+/// compensation to the nominal voltage, applies it (saturated), and after every sample calls
+/// [`Learner::step`] with the measured state and the compensation that reached the plant; `step`
+/// performs lines 5–19 of Algorithm 1 and returns the next compensation. Rewards are computed by
+/// the learner itself with [`paper_reward`], since the hierarchical critic needs one per `c_j`.
+///
+/// Serde saves the whole state (parameters, traces, generator position, the current trial);
+/// a loaded learner continues bit-identically.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    state: LearnerState,
+    buffers: Buffers,
+}
+
+impl Learner {
+    /// A learner with the actor at zero, the model at its configured prior, the critics at zero,
+    /// and the exploration stream seeded with `seed` (ChaCha8, value-stable across versions).
+    pub fn new(config: LearnerConfig, seed: u64) -> Result<Self, LearnerError> {
+        config.validate()?;
+        let actor = build_actor(&config)?;
+        let mut model = build_model(&config)?;
+        if config.model.initial == ModelInit::Kinematic {
+            set_kinematic_prior(&config, &mut model);
+        }
+        let critic = build_critic(&config)?;
+        let n_critics = config.critic.reference.n_terms;
+        let traces = vec![0.0; n_critics * critic.n_features()];
+        let state = LearnerState {
+            config,
+            actor,
+            model,
+            critics: vec![critic; n_critics],
+            traces,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            steps: 0,
+            trial: None,
+        };
+        Self::from_state(state)
+    }
+
+    fn from_state(state: LearnerState) -> Result<Self, LearnerError> {
+        let config = &state.config;
+        config.validate()?;
+        let shape_error =
+            |what: &str| LearnerError::config(what, "saved shape does not match the configuration");
+        let (actor, model, critic) = (
+            build_actor(config)?,
+            build_model(config)?,
+            build_critic(config)?,
+        );
+        if !same_structure(&state.actor, &actor) {
+            return Err(shape_error("actor"));
+        }
+        if !same_structure(&state.model, &model) {
+            return Err(shape_error("model"));
+        }
+        if state.critics.len() != config.critic.reference.n_terms
+            || state.critics.iter().any(|c| !same_structure(c, &critic))
+        {
+            return Err(shape_error("critic"));
+        }
+        if state.traces.len() != state.critics.len() * critic.n_features() {
+            return Err(shape_error("traces"));
+        }
+        let reference = reference_partition(config)?;
+        let centers = reference
+            .terms()
+            .iter()
+            .map(|t| match *t {
+                fuzzy_sets::Membership::Gaussian { center, .. } => center,
+                _ => unreachable!("the reference partition is Gaussian"),
+            })
+            .collect();
+        let buffers = Buffers {
+            actor_now: state.actor.new_firing(),
+            actor_next: state.actor.new_firing(),
+            actor_greedy: state.actor.new_firing(),
+            model: state.model.new_firing(),
+            critic_now: state.critics.iter().map(RuleBase::new_firing).collect(),
+            critic_next: state.critics.iter().map(RuleBase::new_firing).collect(),
+            aggregation: vec![0.0; state.critics.len()],
+            aggregation_derivative: vec![0.0; state.critics.len()],
+            centers,
+            reference,
+        };
+        let mut learner = Self { state, buffers };
+        if let Some(trial) = learner.state.trial {
+            learner.fire_at_current(&trial.state);
+        }
+        Ok(learner)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LearnerConfig {
+        &self.state.config
+    }
+
+    /// The actor rule base (input `[φ]`, output V).
+    pub fn actor(&self) -> &RuleBase {
+        &self.state.actor
+    }
+
+    /// The process model (inputs `[φ, φ̇, u]`, outputs the predicted `[φ, φ̇]`).
+    pub fn model(&self) -> &RuleBase {
+        &self.state.model
+    }
+
+    /// The individual critics `W_j` (inputs `[φ - c_j, φ̇]`).
+    pub fn critics(&self) -> &[RuleBase] {
+        &self.state.critics
+    }
+
+    /// The references `c_j` of the individual critics (rad).
+    pub fn critic_references(&self) -> &[f64] {
+        &self.buffers.centers
+    }
+
+    /// Learning steps taken since the learner was created.
+    pub fn steps(&self) -> u64 {
+        self.state.steps
+    }
+
+    /// A deployable copy of the actor, with the configured output bound.
+    pub fn compensator(&self) -> Compensator {
+        Compensator::from_parts(
+            self.state.actor.clone(),
+            self.state.config.actor.output_bound,
+        )
+    }
+
+    /// Start of a trial at `state` with reference `[φ_r, 0]`: clears the traces if configured,
+    /// and returns the first compensation `π(x_0) + Δu_0` (V) (Algorithm 1, line 2).
+    pub fn begin_trial(
+        &mut self,
+        state: &[f64; 2],
+        reference: &[f64; 2],
+    ) -> Result<f64, LearnerError> {
+        check_input("state", state)?;
+        check_input("reference", reference)?;
+        if self.state.config.reset_traces_each_trial {
+            self.state.traces.fill(0.0);
+        }
+        self.fire_at_current(state);
+        let actor_output = self.bounded_actor_output(&self.buffers.actor_now);
+        let exploration = self.draw_exploration();
+        self.state.trial = Some(TrialState {
+            state: *state,
+            actor_output,
+            exploration,
+        });
+        finite("actor output", actor_output, self.state.steps)?;
+        Ok(actor_output + exploration)
+    }
+
+    /// Lines 5–19 of Algorithm 1 for one sample: the plant has reached `next_state`; of the last
+    /// compensation returned, `applied_compensation` (V) reached the plant (the saturated total
+    /// voltage minus the nominal voltage). Updates actor, process model and every critic, and
+    /// returns the next compensation `π(x_{k+1}) + Δu_{k+1}` (V).
+    ///
+    /// Errors: [`LearnerError::NoTrial`] before [`Learner::begin_trial`], a non-finite input, or
+    /// [`LearnerError::NonFinite`] naming the first quantity that became NaN or infinite (the
+    /// learner should then be discarded).
+    pub fn step(
+        &mut self,
+        next_state: &[f64; 2],
+        reference: &[f64; 2],
+        applied_compensation: f64,
+    ) -> Result<f64, LearnerError> {
+        check_input("next state", next_state)?;
+        check_input("reference", reference)?;
+        if !applied_compensation.is_finite() {
+            return Err(LearnerError::NonFiniteInput {
+                what: "applied compensation",
+                value: applied_compensation,
+            });
+        }
+        let trial = self.state.trial.ok_or(LearnerError::NoTrial)?;
+        let step = self.state.steps;
+        let config = self.state.config;
+        let commanded = trial.actor_output + trial.exploration;
+        let model_input = match config.model_input {
+            ModelInput::Applied => applied_compensation,
+            ModelInput::Commanded => commanded,
+        };
+        let clipped = applied_compensation != commanded;
+
+        // Critics at x_{k+1} (parameters θ_k), and the aggregation weights ν_j(φ_r).
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            let input = [
+                self.angle_error(next_state[ANGLE], self.buffers.centers[j]),
+                next_state[VELOCITY],
+            ];
+            critic.fire(&input, &mut self.buffers.critic_next[j]);
+        }
+        self.buffers.reference.normalized_degrees(
+            reference[ANGLE],
+            &mut self.buffers.aggregation,
+            &mut self.buffers.aggregation_derivative,
+        );
+
+        // Process model at (x_k, u_k), parameters θ_k.
+        let model_inputs = [trial.state[ANGLE], trial.state[VELOCITY], model_input];
+        let mut prediction = [0.0; 2];
+        self.state
+            .model
+            .evaluate(&model_inputs, &mut self.buffers.model, &mut prediction);
+        finite("model prediction", prediction[0] + prediction[1], step)?;
+
+        // Line 9: actor update, with the critic and the model before their own updates.
+        let actor_gain = match config.algorithm {
+            Algorithm::Mlac => {
+                let value_gradient = self.value_gradient();
+                let mut model_jacobian = [0.0; 6];
+                self.state
+                    .model
+                    .jacobian(&self.buffers.model, &mut model_jacobian);
+                value_gradient[ANGLE] * model_jacobian[MODEL_INPUT]
+                    + value_gradient[VELOCITY] * model_jacobian[3 + MODEL_INPUT]
+            }
+            Algorithm::StandardActorCritic => {
+                let delta = self.aggregated_td_error(next_state);
+                let exploration = match config.model_input {
+                    ModelInput::Applied => applied_compensation - trial.actor_output,
+                    ModelInput::Commanded => trial.exploration,
+                };
+                delta * exploration
+            }
+        };
+        finite("actor update", actor_gain, step)?;
+        if !clipped || config.actor_update_when_clipped {
+            self.state.actor.update_params(
+                &self.buffers.actor_now,
+                &[actor_gain],
+                config.actor.learning_rate,
+            );
+        }
+
+        // Line 11: process model, eq. (9).
+        let error = [
+            next_state[ANGLE] - prediction[0],
+            next_state[VELOCITY] - prediction[1],
+        ];
+        self.state
+            .model
+            .update_params(&self.buffers.model, &error, config.model.learning_rate);
+
+        // Lines 13–17: every individual critic on its own reward.
+        let td = TdLambda {
+            learning_rate: config.critic.learning_rate,
+            discount: config.discount,
+            trace_decay: config.trace_decay,
+            order: config.trace_order,
+        };
+        let n_features = self.state.critics[0].n_features();
+        for (j, critic) in self.state.critics.iter_mut().enumerate() {
+            let reward = paper_reward(angle_error(
+                config.wrap_angle_error,
+                next_state[ANGLE],
+                self.buffers.centers[j],
+            ));
+            let trace = &mut self.state.traces[j * n_features..][..n_features];
+            let delta = td.update(
+                critic,
+                trace,
+                &self.buffers.critic_now[j],
+                &self.buffers.critic_next[j],
+                reward,
+            );
+            if !delta.is_finite() {
+                return Err(LearnerError::NonFinite {
+                    location: format!("critic {j} TD error"),
+                    step,
+                });
+            }
+        }
+        std::mem::swap(&mut self.buffers.critic_now, &mut self.buffers.critic_next);
+
+        // Lines 8, 18–19: the next compensation.
+        self.state
+            .actor
+            .fire(&next_state[..1], &mut self.buffers.actor_next);
+        std::mem::swap(&mut self.buffers.actor_now, &mut self.buffers.actor_next);
+        let actor_output = self.bounded_actor_output(&self.buffers.actor_now);
+        finite("actor output", actor_output, step)?;
+        let exploration = self.draw_exploration();
+        self.state.trial = Some(TrialState {
+            state: *next_state,
+            actor_output,
+            exploration,
+        });
+        self.state.steps += 1;
+        Ok(actor_output + exploration)
+    }
+
+    /// The greedy compensation `π(x)` (V): no exploration, no learning, bounded by the
+    /// configured output bound. Does not disturb the current trial.
+    pub fn greedy(&mut self, state: &[f64; 2]) -> f64 {
+        self.state
+            .actor
+            .fire(&state[..1], &mut self.buffers.actor_greedy);
+        self.bounded_actor_output(&self.buffers.actor_greedy)
+    }
+
+    /// The aggregated value `V(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`.
+    pub fn value(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> f64 {
+        self.buffers.reference.normalized_degrees(
+            reference[ANGLE],
+            &mut self.buffers.aggregation,
+            &mut self.buffers.aggregation_derivative,
+        );
+        let mut total = 0.0;
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            let input = [
+                self.angle_error(state[ANGLE], self.buffers.centers[j]),
+                state[VELOCITY],
+            ];
+            let mut w = [0.0];
+            critic.evaluate(&input, &mut self.buffers.critic_next[j], &mut w);
+            total += self.buffers.aggregation[j] * w[0];
+        }
+        total
+    }
+
+    /// `∇ₓV(x_{k+1} - x_r, x_r) = Σ_j ν_j(φ_r) ∇W_j(x_{k+1} - c_j)` from the critics fired at
+    /// `x_{k+1}` (the wrap of `φ - c_j` has derivative 1 wherever it is differentiable).
+    fn value_gradient(&self) -> [f64; 2] {
+        let mut gradient = [0.0; 2];
+        let mut jac = [0.0; 2];
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            match self.state.config.value_gradient {
+                ValueGradient::Full => critic.jacobian(&self.buffers.critic_next[j], &mut jac),
+                ValueGradient::ConsequentOnly => {
+                    critic.consequent_jacobian(&self.buffers.critic_next[j], &mut jac)
+                }
+            }
+            gradient[ANGLE] += self.buffers.aggregation[j] * jac[0];
+            gradient[VELOCITY] += self.buffers.aggregation[j] * jac[1];
+        }
+        gradient
+    }
+
+    /// `Σ_j ν_j δ_j`: the TD error of the aggregated critic for the reward `Σ_j ν_j ρ(φ - c_j)`.
+    fn aggregated_td_error(&self, next_state: &[f64; 2]) -> f64 {
+        let config = &self.state.config;
+        let mut delta = 0.0;
+        let (mut now, mut next) = ([0.0], [0.0]);
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            critic.output(&self.buffers.critic_now[j], &mut now);
+            critic.output(&self.buffers.critic_next[j], &mut next);
+            let reward = paper_reward(angle_error(
+                config.wrap_angle_error,
+                next_state[ANGLE],
+                self.buffers.centers[j],
+            ));
+            delta += self.buffers.aggregation[j] * (reward + config.discount * next[0] - now[0]);
+        }
+        delta
+    }
+
+    /// Fires actor and critics at the trial's current state `x_k`.
+    fn fire_at_current(&mut self, state: &[f64; 2]) {
+        self.state
+            .actor
+            .fire(&state[..1], &mut self.buffers.actor_now);
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            let input = [
+                self.angle_error(state[ANGLE], self.buffers.centers[j]),
+                state[VELOCITY],
+            ];
+            critic.fire(&input, &mut self.buffers.critic_now[j]);
+        }
+    }
+
+    fn angle_error(&self, angle: f64, center: f64) -> f64 {
+        angle_error(self.state.config.wrap_angle_error, angle, center)
+    }
+
+    fn bounded_actor_output(&self, firing: &Firing) -> f64 {
+        let mut y = [0.0];
+        self.state.actor.output(firing, &mut y);
+        let bound = self.state.config.actor.output_bound;
+        if y[0].is_nan() {
+            y[0]
+        } else {
+            y[0].clamp(-bound, bound)
+        }
+    }
+
+    fn draw_exploration(&mut self) -> f64 {
+        let z: f64 = self.state.rng.sample(StandardNormal);
+        self.state.config.exploration_variance.sqrt() * z
+    }
+}
+
+impl Serialize for Learner {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.state.serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Learner {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let state = LearnerState::deserialize(deserializer)?;
+        Self::from_state(state).map_err(serde::de::Error::custom)
+    }
+}
+
+/// `φ - c`, wrapped into `[-π, π)` when `wrap` is set.
+pub(crate) fn angle_error(wrap: bool, angle: f64, center: f64) -> f64 {
+    let error = angle - center;
+    if wrap { wrap_angle(error) } else { error }
+}
+
+/// `a` wrapped into `[-π, π)`.
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if (-PI..PI).contains(&a) {
+        a
+    } else {
+        (a + PI).rem_euclid(TAU) - PI
+    }
+}
+
+fn check_input(what: &'static str, values: &[f64; 2]) -> Result<(), LearnerError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(LearnerError::NonFiniteInput { what, value }),
+        None => Ok(()),
+    }
+}
+
+fn finite(location: &str, value: f64, step: u64) -> Result<(), LearnerError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(LearnerError::NonFinite {
+            location: location.to_owned(),
+            step,
+        })
+    }
+}
+
+fn approximator_error(component: &str) -> impl FnOnce(fuzzy_sets::FuzzyError) -> LearnerError + '_ {
+    move |source| LearnerError::Approximator {
+        component: component.to_owned(),
+        source,
+    }
+}
+
+fn partition(p: &crate::PartitionConfig, component: &str) -> Result<Partition, LearnerError> {
+    Partition::gaussian_equidistant(p.min, p.max, p.n_terms, p.width)
+        .map_err(approximator_error(component))
+}
+
+fn reference_partition(config: &LearnerConfig) -> Result<Partition, LearnerError> {
+    partition(&config.critic.reference, "critic.reference")
+}
+
+fn scale(scaling: RegressorScaling, half_range: f64) -> f64 {
+    match scaling {
+        RegressorScaling::Raw => 1.0,
+        RegressorScaling::Domain => 1.0 / half_range,
+    }
+}
+
+fn build_actor(config: &LearnerConfig) -> Result<RuleBase, LearnerError> {
+    let antecedents = vec![Antecedent {
+        input: ANGLE,
+        partition: partition(&config.actor.phi, "actor.phi")?,
+    }];
+    RuleBase::new(1, antecedents, Consequent::Singleton, 1).map_err(approximator_error("actor"))
+}
+
+fn model_regressors(config: &LearnerConfig) -> [Regressor; 3] {
+    let s = config.model.regressor;
+    [
+        Regressor {
+            input: ANGLE,
+            scale: scale(s, config.model.phi.half_range()),
+        },
+        Regressor {
+            input: VELOCITY,
+            scale: scale(s, config.critic.phi_dot.half_range()),
+        },
+        Regressor {
+            input: MODEL_INPUT,
+            scale: scale(s, config.model.input_scale),
+        },
+    ]
+}
+
+fn build_model(config: &LearnerConfig) -> Result<RuleBase, LearnerError> {
+    let antecedents = vec![Antecedent {
+        input: ANGLE,
+        partition: partition(&config.model.phi, "model.phi")?,
+    }];
+    let consequent = Consequent::TakagiSugeno {
+        regressors: model_regressors(config).to_vec(),
+    };
+    RuleBase::new(3, antecedents, consequent, 2).map_err(approximator_error("model"))
+}
+
+/// `φ_{k+1} = φ_k + T_s φ̇_k`, `φ̇_{k+1} = φ̇_k` in every rule (undoing the regressor scaling).
+fn set_kinematic_prior(config: &LearnerConfig, model: &mut RuleBase) {
+    let [angle, velocity, _] = model_regressors(config);
+    for rule in 0..model.n_rules() {
+        let (i_angle, i_velocity) = (model.param_index(rule, 0, 0), model.param_index(rule, 0, 1));
+        let i_velocity_velocity = model.param_index(rule, 1, 1);
+        let params = model.params_mut();
+        params[i_angle] = 1.0 / angle.scale;
+        params[i_velocity] = config.sample_period / velocity.scale;
+        params[i_velocity_velocity] = 1.0 / velocity.scale;
+    }
+}
+
+fn build_critic(config: &LearnerConfig) -> Result<RuleBase, LearnerError> {
+    let c = &config.critic;
+    let antecedents = vec![
+        Antecedent {
+            input: ANGLE,
+            partition: partition(&c.phi, "critic.phi")?,
+        },
+        Antecedent {
+            input: VELOCITY,
+            partition: partition(&c.phi_dot, "critic.phi_dot")?,
+        },
+    ];
+    let regressors = vec![
+        Regressor {
+            input: ANGLE,
+            scale: scale(c.regressor, c.phi.half_range()),
+        },
+        Regressor {
+            input: VELOCITY,
+            scale: scale(c.regressor, c.phi_dot.half_range()),
+        },
+    ];
+    RuleBase::new(2, antecedents, Consequent::TakagiSugeno { regressors }, 1)
+        .map_err(approximator_error("critic"))
+}
+
+fn same_structure(a: &RuleBase, b: &RuleBase) -> bool {
+    a.n_inputs() == b.n_inputs()
+        && a.n_outputs() == b.n_outputs()
+        && a.antecedents() == b.antecedents()
+        && a.consequent() == b.consequent()
+        && a.n_params() == b.n_params()
+}
