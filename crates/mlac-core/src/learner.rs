@@ -390,6 +390,43 @@ impl Learner {
         total
     }
 
+    /// `∇ₓV(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`, as the actor update uses it
+    /// (exact, or consequent slopes only, as configured).
+    pub fn value_gradient_at(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> [f64; 2] {
+        self.buffers.reference.normalized_degrees(
+            reference[ANGLE],
+            &mut self.buffers.aggregation,
+            &mut self.buffers.aggregation_derivative,
+        );
+        for (j, critic) in self.state.critics.iter().enumerate() {
+            let input = [
+                self.angle_error(state[ANGLE], self.buffers.centers[j]),
+                state[VELOCITY],
+            ];
+            critic.fire(&input, &mut self.buffers.critic_next[j]);
+        }
+        self.value_gradient()
+    }
+
+    /// The process model's prediction of `x_{k+1}` from `state` and model input `u` (V), and
+    /// its derivative `∂f̂/∂u` (the column of the Jacobian the actor update uses).
+    pub fn model_prediction(&mut self, state: &[f64; 2], input: f64) -> ([f64; 2], [f64; 2]) {
+        let mut prediction = [0.0; 2];
+        let mut jacobian = [0.0; 6];
+        self.state.model.evaluate(
+            &[state[ANGLE], state[VELOCITY], input],
+            &mut self.buffers.model,
+            &mut prediction,
+        );
+        self.state
+            .model
+            .jacobian(&self.buffers.model, &mut jacobian);
+        (
+            prediction,
+            [jacobian[MODEL_INPUT], jacobian[3 + MODEL_INPUT]],
+        )
+    }
+
     /// `∇ₓV(x_{k+1} - x_r, x_r) = Σ_j ν_j(φ_r) ∇W_j(x_{k+1} - c_j)` from the critics fired at
     /// `x_{k+1}` (the wrap of `φ - c_j` has derivative 1 wherever it is differentiable).
     fn value_gradient(&self) -> [f64; 2] {

@@ -1,0 +1,160 @@
+//! Every analytic gradient the learner uses, checked against central differences
+//! (properties named `grad_*`: `cargo xtask gradcheck` runs them with many more cases).
+
+mod common;
+
+use common::trained_learner;
+use mlac_core::{LearnerConfig, RegressorScaling, ValueGradient, paper_reward};
+use proptest::prelude::*;
+
+/// Relative-plus-absolute agreement: `|a - b| <= abs + rel · max(|a|, |b|)`.
+fn close(a: f64, b: f64, abs: f64, rel: f64) -> bool {
+    (a - b).abs() <= abs + rel * a.abs().max(b.abs())
+}
+
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    (a + PI).rem_euclid(TAU) - PI
+}
+
+/// States away from the wrap of `φ - c_j` at ±π, where `V` jumps.
+fn away_from_wrap(phi: f64, centers: &[f64]) -> bool {
+    centers
+        .iter()
+        .all(|c| wrap(phi - c).abs() < std::f64::consts::PI - 1e-3)
+}
+
+fn config(raw_critic: bool) -> LearnerConfig {
+    let mut config = LearnerConfig::paper();
+    if raw_critic {
+        config.critic.regressor = RegressorScaling::Raw;
+        config.critic.learning_rate = 0.002;
+    }
+    config
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        // PROPTEST_CASES (set by `cargo xtask gradcheck`) overrides the quick default.
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(24),
+        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
+
+    /// `∇ₓV` of the aggregated critic (with the derivative of the membership degrees) against
+    /// central differences of `V`. Tolerance: 1e-6 absolute + 1e-5 relative, step 1e-6.
+    #[test]
+    fn grad_aggregated_value_gradient(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, reference in 0.0f64..std::f64::consts::PI, raw in any::<bool>()) {
+        let mut learner = trained_learner(config(raw), seed, 3, 20);
+        prop_assume!(away_from_wrap(phi, learner.critic_references()));
+        let r = [reference, 0.0];
+        let g = learner.value_gradient_at(&[phi, phi_dot], &r);
+        let h = 1e-6;
+        let d_phi = (learner.value(&[phi + h, phi_dot], &r) - learner.value(&[phi - h, phi_dot], &r)) / (2.0 * h);
+        let d_vel = (learner.value(&[phi, phi_dot + h], &r) - learner.value(&[phi, phi_dot - h], &r)) / (2.0 * h);
+        prop_assert!(close(g[0], d_phi, 1e-6, 1e-5), "dV/dphi {} vs {}", g[0], d_phi);
+        prop_assert!(close(g[1], d_vel, 1e-6, 1e-5), "dV/dphi_dot {} vs {}", g[1], d_vel);
+    }
+
+    /// `∂f̂/∂u` of the process model against central differences of its prediction.
+    #[test]
+    fn grad_model_input_derivative(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, u in -12.0f64..12.0, scaled in any::<bool>()) {
+        let mut config = LearnerConfig::paper();
+        if scaled {
+            config.model.regressor = RegressorScaling::Domain;
+        }
+        let mut learner = trained_learner(config, seed, 3, 20);
+        let (_, du) = learner.model_prediction(&[phi, phi_dot], u);
+        let h = 1e-5;
+        let (plus, _) = learner.model_prediction(&[phi, phi_dot], u + h);
+        let (minus, _) = learner.model_prediction(&[phi, phi_dot], u - h);
+        for o in 0..2 {
+            let numeric = (plus[o] - minus[o]) / (2.0 * h);
+            prop_assert!(close(du[o], numeric, 1e-8, 1e-6), "output {o}: {} vs {}", du[o], numeric);
+        }
+    }
+
+    /// Line 9 of Algorithm 1 as a whole: the change of the actor's parameters over one step is
+    /// `α_a (∇ₓV(x_{k+1}) · ∂f̂/∂u(x_k, u_k)) ∇θπ(x_k)`, with `∇θπ` from central differences of the
+    /// actor output in its parameters and the other factors from the learner before the step.
+    #[test]
+    fn grad_actor_update_matches_chain_rule(seed in 0u64..1000, phi in -3.0f64..3.5, phi_dot in -10.0f64..10.0, reference in 0.2f64..3.0) {
+        let mut learner = trained_learner(LearnerConfig::paper(), seed, 2, 15);
+        let r = [reference, 0.0];
+        let state = [phi, phi_dot];
+        let compensation = learner.begin_trial(&state, &r).unwrap();
+        let next = [phi + 0.03 * phi_dot, phi_dot + 0.5 * compensation - 0.2];
+        prop_assume!(away_from_wrap(next[0], learner.critic_references()));
+        let gain = {
+            let mut probe = learner.clone();
+            let dv = probe.value_gradient_at(&next, &r);
+            let (_, du) = probe.model_prediction(&state, compensation);
+            dv[0] * du[0] + dv[1] * du[1]
+        };
+        let actor_before = learner.actor().clone();
+        learner.step(&next, &r, compensation).unwrap();
+        let alpha = learner.config().actor.learning_rate;
+        // π is linear in θ: a central difference is exact for any step; h = 1 minimises rounding.
+        let h = 1.0;
+        for k in 0..actor_before.n_params() {
+            let mut plus = actor_before.clone();
+            plus.params_mut()[k] += h;
+            let mut minus = actor_before.clone();
+            minus.params_mut()[k] -= h;
+            let eval = |rb: &fuzzy_sets::RuleBase| { let mut f = rb.new_firing(); let mut y = [0.0]; rb.evaluate(&state[..1], &mut f, &mut y); y[0] };
+            let d_pi = (eval(&plus) - eval(&minus)) / (2.0 * h);
+            let change = learner.actor().params()[k] - actor_before.params()[k];
+            prop_assert!(close(change, alpha * gain * d_pi, 1e-12, 1e-6), "param {k}: {change} vs {}", alpha * gain * d_pi);
+        }
+    }
+
+    /// `∇θW_j` as TD(λ) uses it: on the first step of a trial (traces cleared, accumulating
+    /// trace) each critic changes by `α_c δ_j ∇θW_j(x_0)`, with `∇θW_j` from central differences
+    /// and `δ_j = ρ(φ_1 - c_j) + γ W_j(x_1) - W_j(x_0)` from the critic before the step.
+    #[test]
+    fn grad_critic_td_update(seed in 0u64..1000, phi in -3.0f64..3.5, phi_dot in -10.0f64..10.0, reference in 0.2f64..3.0) {
+        let mut learner = trained_learner(LearnerConfig::paper(), seed, 2, 15);
+        let r = [reference, 0.0];
+        let state = [phi, phi_dot];
+        let compensation = learner.begin_trial(&state, &r).unwrap();
+        let next = [phi + 0.03 * phi_dot, phi_dot + 0.5 * compensation];
+        let centers = learner.critic_references().to_vec();
+        prop_assume!(away_from_wrap(phi, &centers) && away_from_wrap(next[0], &centers));
+        let before: Vec<_> = learner.critics().to_vec();
+        learner.step(&next, &r, compensation).unwrap();
+        let (alpha, gamma) = (learner.config().critic.learning_rate, learner.config().discount);
+        let eval = |rb: &fuzzy_sets::RuleBase, x: [f64; 2]| { let mut f = rb.new_firing(); let mut y = [0.0]; rb.evaluate(&x, &mut f, &mut y); y[0] };
+        // W_j is linear in θ_j: a central difference is exact for any step; h = 1 minimises rounding.
+        let h = 1.0;
+        for (j, critic) in before.iter().enumerate() {
+            let x0 = [wrap(phi - centers[j]), phi_dot];
+            let x1 = [wrap(next[0] - centers[j]), next[1]];
+            let delta = paper_reward(x1[0]) + gamma * eval(critic, x1) - eval(critic, x0);
+            for k in (0..critic.n_params()).step_by(7) {
+                let mut plus = critic.clone();
+                plus.params_mut()[k] += h;
+                let mut minus = critic.clone();
+                minus.params_mut()[k] -= h;
+                let d_w = (eval(&plus, x0) - eval(&minus, x0)) / (2.0 * h);
+                let change = learner.critics()[j].params()[k] - critic.params()[k];
+                prop_assert!(close(change, alpha * delta * d_w, 1e-12, 1e-6), "critic {j} param {k}: {change} vs {}", alpha * delta * d_w);
+            }
+        }
+    }
+}
+
+#[test]
+fn consequent_only_gradient_differs_from_the_exact_one() {
+    // The slope-only shortcut drops the membership derivative; on a trained critic it is a
+    // different vector (this is what the option measures, not a gradient check).
+    let mut config = LearnerConfig::paper();
+    let mut exact = trained_learner(config, 3, 3, 20);
+    config.value_gradient = ValueGradient::ConsequentOnly;
+    let mut shortcut = trained_learner(config, 3, 3, 20);
+    let (s, r) = ([1.2, -0.4], [1.0, 0.0]);
+    let (a, b) = (
+        exact.value_gradient_at(&s, &r),
+        shortcut.value_gradient_at(&s, &r),
+    );
+    assert!((a[0] - b[0]).abs() > 1e-6, "{a:?} vs {b:?}");
+}

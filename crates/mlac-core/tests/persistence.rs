@@ -1,0 +1,133 @@
+//! Saving and loading the learner, and the errors it reports.
+
+mod common;
+
+use common::trained_learner;
+use mlac_core::{Compensator, Learner, LearnerConfig, LearnerError};
+
+/// Drives `steps` more samples of a fixed stand-in transition and returns every compensation.
+fn continue_learning(learner: &mut Learner, steps: usize) -> Vec<u64> {
+    let reference = [1.1, 0.0];
+    let mut state = [2.5, -1.0];
+    let mut out = Vec::new();
+    let mut compensation = learner.begin_trial(&state, &reference).unwrap();
+    for k in 0..steps {
+        state = [
+            state[0] - 0.02 + 0.001 * compensation,
+            (k as f64 * 0.3).sin(),
+        ];
+        let applied = compensation.clamp(-8.0, 8.0);
+        compensation = learner.step(&state, &reference, applied).unwrap();
+        out.push(compensation.to_bits());
+    }
+    out
+}
+
+#[test]
+fn a_saved_learner_continues_bit_identically() {
+    let mut learner = trained_learner(LearnerConfig::paper(), 11, 4, 30);
+    // Save in the middle of a trial, too: the trial state is part of the learner.
+    let reference = [0.7, 0.0];
+    let c = learner.begin_trial(&[3.0, 0.0], &reference).unwrap();
+    learner.step(&[2.9, -2.0], &reference, c).unwrap();
+    let json = serde_json::to_string(&learner).unwrap();
+    let mut loaded: Learner = serde_json::from_str(&json).unwrap();
+    assert_eq!(serde_json::to_string(&loaded).unwrap(), json);
+    let (a, b) = (
+        learner.step(&[2.8, -3.0], &reference, 0.5).unwrap(),
+        loaded.step(&[2.8, -3.0], &reference, 0.5).unwrap(),
+    );
+    assert_eq!(a.to_bits(), b.to_bits());
+    assert_eq!(
+        continue_learning(&mut learner, 200),
+        continue_learning(&mut loaded, 200)
+    );
+    assert_eq!(
+        serde_json::to_string(&learner).unwrap(),
+        serde_json::to_string(&loaded).unwrap()
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_learner_and_another_seed_does_not() {
+    let a = serde_json::to_string(&trained_learner(LearnerConfig::paper(), 5, 2, 20)).unwrap();
+    let b = serde_json::to_string(&trained_learner(LearnerConfig::paper(), 5, 2, 20)).unwrap();
+    let c = serde_json::to_string(&trained_learner(LearnerConfig::paper(), 6, 2, 20)).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn a_compensator_round_trips() {
+    let learner = trained_learner(LearnerConfig::paper(), 2, 2, 20);
+    let mut compensator = learner.compensator();
+    let mut loaded: Compensator =
+        serde_json::from_str(&serde_json::to_string(&compensator).unwrap()).unwrap();
+    for phi in [-1.0, 0.0, 0.4, 2.0, 3.5] {
+        assert_eq!(
+            compensator.compensation(&[phi, 0.0]).to_bits(),
+            loaded.compensation(&[phi, 0.0]).to_bits()
+        );
+    }
+}
+
+#[test]
+fn corrupt_or_mismatched_saves_are_refused() {
+    let learner = trained_learner(LearnerConfig::paper(), 2, 1, 10);
+    let mut value = serde_json::to_value(&learner).unwrap();
+    value["config"]["critic"]["phi"]["n_terms"] = serde_json::json!(7);
+    let err = serde_json::from_value::<Learner>(value)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("critic"), "{err}");
+    let mut value = serde_json::to_value(&learner).unwrap();
+    value["traces"] = serde_json::json!([0.0, 1.0]);
+    let err = serde_json::from_value::<Learner>(value)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("traces"), "{err}");
+    let json = serde_json::to_string(&learner).unwrap();
+    assert!(serde_json::from_str::<Learner>(&json[..json.len() / 2]).is_err());
+    let mut value = serde_json::to_value(&learner).unwrap();
+    value["discount"] = serde_json::json!(0.5);
+    assert!(
+        serde_json::from_value::<Learner>(value)
+            .unwrap_err()
+            .to_string()
+            .contains("discount")
+    );
+}
+
+#[test]
+fn misuse_and_non_finite_values_are_errors() {
+    let mut learner = Learner::new(LearnerConfig::paper(), 1).unwrap();
+    assert_eq!(
+        learner.step(&[0.0, 0.0], &[1.0, 0.0], 0.0),
+        Err(LearnerError::NoTrial)
+    );
+    assert!(matches!(
+        learner.begin_trial(&[f64::NAN, 0.0], &[1.0, 0.0]),
+        Err(LearnerError::NonFiniteInput { what: "state", .. })
+    ));
+    learner.begin_trial(&[0.0, 0.0], &[1.0, 0.0]).unwrap();
+    assert!(matches!(
+        learner.step(&[0.0, 0.0], &[1.0, 0.0], f64::INFINITY),
+        Err(LearnerError::NonFiniteInput { .. })
+    ));
+    // States so large that the learner's arithmetic overflows: within a few steps a
+    // non-finite quantity appears, and the learner names it instead of propagating NaN.
+    let err = (0..10)
+        .find_map(|_| learner.step(&[1e308, 1e308], &[1.0, 0.0], 0.0).err())
+        .expect("overflow must be reported");
+    match err {
+        LearnerError::NonFinite { location, step } => {
+            assert!(
+                ["model prediction", "actor update", "actor output"].contains(&location.as_str())
+                    || location.starts_with("critic"),
+                "{location}"
+            );
+            assert!(step < 10);
+        }
+        other => panic!("expected NonFinite, got {other:?}"),
+    }
+}
