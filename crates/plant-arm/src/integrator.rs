@@ -32,23 +32,23 @@ impl Rk4 {
         if substeps == 0 {
             return Err(PlantError::ZeroSubsteps { value: substeps });
         }
-        Ok(Self {
+        Ok(Self::from_checked(sample_period, substeps))
+    }
+
+    fn from_checked(sample_period: f64, substeps: usize) -> Self {
+        Self {
             sample_period,
             substeps,
             // Exact conversion: no realistic substep count exceeds 2^53.
             step_size: sample_period / substeps as f64,
-        })
+        }
     }
 
     /// The paper's sample period ([`PAPER_SAMPLE_PERIOD`], Table 2) with
     /// [`DEFAULT_SUBSTEPS`] substeps.
     #[must_use]
     pub fn paper() -> Self {
-        Self {
-            sample_period: PAPER_SAMPLE_PERIOD,
-            substeps: DEFAULT_SUBSTEPS,
-            step_size: PAPER_SAMPLE_PERIOD / DEFAULT_SUBSTEPS as f64,
-        }
+        Self::from_checked(PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS)
     }
 
     /// Sample period, s.

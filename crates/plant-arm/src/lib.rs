@@ -23,9 +23,12 @@
 //! and 2.3e-8 rad/s in velocity, measured by the test
 //! `default_substeps_meet_1e_8_rad_in_closed_loop`. The error falls as
 //! substeps^-4: 12 substeps give 8.5e-9 rad (no margin), 14 give 4.6e-9 rad,
-//! 8 give 4.3e-8 rad. Adding N(0, 9) V exploration to the PD changes the
-//! worst case at 16 substeps to 3.1e-9 rad. One sample costs 64 evaluations
-//! of eq. (11).
+//! 8 give 4.3e-8 rad. With N(0, 9) V exploration added to the PD (one fixed
+//! noise sequence, measured once, not part of the tests) the worst case at
+//! 16 substeps was 3.1e-9 rad. One sample costs 64 evaluations of eq. (11);
+//! the `arm_rk4_step` bench measured medians of 1.15 us per sample at 16
+//! substeps against 0.57 us at 8 and 4.7 us at 64 in the same run (cost
+//! linear in substeps), so 240 000 samples take about 0.3 s.
 //!
 //! ```
 //! use plant_arm::{Arm, ArmParams, Plant, Rk4, PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS};
