@@ -1,1 +1,90 @@
-//! experiment-runner
+//! Closed-loop learning experiments for the fuzzy MLAC compensator of the paper
+//! "Nonlinear Disturbance Compensation and Reference Tracking via Reinforcement Learning with
+//! Fuzzy Approximators": the 1-DOF arm, the PD (and PID, PD + exact feed-forward baselines),
+//! the learner of Algorithm 1, the learning experiment of Section 4, its statistics, the
+//! paper's Fig. 4 and Fig. 5, and a report that checks the paper's claims. The `mlac` binary
+//! is the command-line front end.
+//!
+//! Key design decisions:
+//! - One configuration ([`ExperimentConfig`]) describes everything; [`Setup::new`] checks
+//!   every value once and builds the plant and controllers, after which running cannot fail
+//!   on configuration grounds.
+//! - Every experiment has its own seeded streams (references: ChaCha8 on stream = experiment
+//!   index; learner: a seed derived from the set's seed and the index), so results do not
+//!   depend on the number of threads, and each finished experiment is written to disk at
+//!   once, so an interrupted run resumes to byte-identical outputs.
+//! - The library never prints: progress leaves through an [`Observer`] whose hooks do nothing
+//!   by default.
+//!
+//! ```
+//! use experiment_runner::{ControllerKind, ExperimentConfig, Setup, trial_reward};
+//!
+//! let setup = Setup::new(ExperimentConfig::paper()).unwrap();
+//! // One 1.8 s trial of the PD alone from the hanging position to phi_r = 1 rad.
+//! let reward = trial_reward(&setup, ControllerKind::Pd, None, 1.0).unwrap();
+//! assert!(reward > 0.0 && reward < 60.0);
+//! ```
+
+mod analysis;
+mod bench;
+mod closed_loop;
+mod config;
+mod error;
+mod experiment;
+mod output;
+mod plots;
+mod report;
+mod run;
+mod setup;
+pub mod stats;
+
+pub use analysis::{
+    ActorCurves, Analysis, Claim, DivergenceSummary, GreedyFinal, LearningCurves, Monotonicity,
+    StepResponseSummary, Summary, WindowSummary, analyse,
+};
+pub use bench::{BenchReport, run_bench};
+pub use closed_loop::{ControllerKind, Trajectory, sample_reward, simulate, trial_reward};
+pub use config::{
+    ConfigFormat, ExperimentConfig, ExperimentSettings, Interval, NominalConfig, PlantConfig,
+};
+pub use error::RunnerError;
+pub use experiment::{
+    Divergence, ExperimentOutcome, ExperimentRecord, GreedyEvaluation, config_digest, learner_seed,
+    reference_sequence, run_experiment,
+};
+pub use output::{step_responses_csv, trials_csv, write_atomic};
+pub use report::{differences_from_paper, render as render_report};
+pub use run::{
+    ReproduceOutcome, RunOptions, experiment_path, load_model, model_path, reproduce, train,
+};
+pub use setup::{Setup, critic_reference_domain};
+
+/// Progress hooks of a running experiment set. Every hook does nothing by default; hooks are
+/// called from worker threads, hence `Sync`.
+pub trait Observer: Sync {
+    /// Experiment `index` starts running.
+    fn experiment_started(&self, index: usize) {
+        let _ = index;
+    }
+
+    /// Experiment `index` completed learning trial `trial` (1-based).
+    fn trial_finished(&self, index: usize, trial: usize) {
+        let _ = (index, trial);
+    }
+
+    /// Experiment `index` finished and its file is on disk.
+    fn experiment_finished(&self, index: usize) {
+        let _ = index;
+    }
+
+    /// Experiment `index` was found finished on disk and is not run again (`--resume`).
+    fn experiment_resumed(&self, index: usize) {
+        let _ = index;
+    }
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {}

@@ -1,0 +1,664 @@
+//! From finished experiments to curves, baselines, step responses, the summary and the
+//! verdicts on the paper's four claims.
+//!
+//! Conventions (also stated in `report.md`):
+//! - Statistics are over the experiments that did not diverge; a diverged experiment is
+//!   counted and named, not averaged (its MLAC curve stops at the divergence).
+//! - The improvement of trial t is the mean over experiments of (MLAC reward - paired PD
+//!   reward) at t. The final improvement is its mean over the last min(100, trials) trials.
+//! - Convergence trial: the first trial at which the trailing `analysis_window`-trial moving
+//!   mean of the improvement reaches 90 % of the final improvement (null if the final
+//!   improvement is not positive or it is never reached).
+//! - Windows: consecutive, non-overlapping blocks of `analysis_window` trials (the last may be
+//!   shorter). A window is below PD if its mean MLAC reward over experiments is below the
+//!   paired PD mean. The improvement grows monotonically (claim 1) if no window's mean
+//!   improvement is significantly below the previous window's: the 95 % Student-t interval of
+//!   the paired per-experiment differences lies entirely below zero (with a single experiment,
+//!   any decrease counts).
+//! - Steady-state error almost eliminated (claim 4): at every step reference, the MLAC's mean
+//!   absolute steady-state error is at most 10 % of the PD's.
+
+use plant_arm::Plant;
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::{ControllerKind, Trajectory, simulate, trial_reward};
+use crate::experiment::ExperimentRecord;
+use crate::stats::{MeanInterval, mean, mean_interval, trailing_mean};
+use crate::{RunnerError, Setup};
+
+/// Trials at the end of the experiment over which the `*_last100` means are taken.
+pub const LAST_TRIALS: usize = 100;
+/// Fraction of the final improvement that defines the convergence trial.
+pub const CONVERGENCE_FRACTION: f64 = 0.9;
+/// Claim 4 holds if the MLAC's steady-state error is at most this fraction of the PD's.
+pub const STEADY_STATE_FRACTION: f64 = 0.1;
+/// Number of angles at which the learned actor is tabulated over [-pi, pi].
+pub const ACTOR_GRID: usize = 181;
+
+fn finite(value: f64) -> Option<f64> {
+    value.is_finite().then_some(value)
+}
+
+/// An experiment that went non-finite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DivergenceSummary {
+    /// Index of the experiment.
+    pub experiment: usize,
+    /// Trial (1-based) during which it diverged.
+    pub trial: usize,
+    /// The learner's error.
+    pub reason: String,
+}
+
+/// One block of `analysis_window` trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WindowSummary {
+    /// First trial of the window (1-based).
+    pub first_trial: usize,
+    /// Last trial of the window (1-based, inclusive).
+    pub last_trial: usize,
+    /// Mean over experiments and the window's trials of MLAC reward.
+    pub mlac_mean: Option<f64>,
+    /// Same for the paired PD.
+    pub pd_mean: Option<f64>,
+    /// Half-width of the 95 % interval of the mean improvement over experiments.
+    pub improvement_half_width: Option<f64>,
+    /// Change of the mean improvement from the previous window (null for the first).
+    pub change: Option<f64>,
+    /// Half-width of the 95 % interval of that change (paired over experiments).
+    pub change_half_width: Option<f64>,
+}
+
+/// The monotonicity check of claim 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Monotonicity {
+    /// Windows whose mean improvement is below the previous window's.
+    pub decreases: usize,
+    /// Decreases whose 95 % interval lies entirely below zero.
+    pub significant_decreases: usize,
+    /// The largest decrease (positive number), if any.
+    pub largest_decrease: Option<f64>,
+}
+
+/// Greedy rewards after learning and of the baselines, at the greedy references.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GreedyFinal {
+    /// The greedy references in rad.
+    pub references: Vec<f64>,
+    /// MLAC after the last trial, mean over the experiments that did not diverge.
+    pub mlac: Vec<Option<f64>>,
+    /// The PD alone.
+    pub pd: Vec<Option<f64>>,
+    /// The PID baseline.
+    pub pid: Vec<Option<f64>>,
+    /// PD + exact gravity feed-forward.
+    pub pd_ff: Vec<Option<f64>>,
+}
+
+/// Step-response metrics of one controller at one reference (for `mlac`: the mean of each
+/// metric over the experiments that did not diverge; null where undefined).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepResponseSummary {
+    /// Reference angle in rad.
+    pub reference: f64,
+    /// `pd`, `pid`, `pd_ff` or `mlac`.
+    pub controller: String,
+    /// Steady-state error phi_r - phi at the end, in rad.
+    pub steady_state_error: Option<f64>,
+    /// Rise time (10-90 %) in s.
+    pub rise_time: Option<f64>,
+    /// Settling time (2 % band) in s.
+    pub settling_time: Option<f64>,
+    /// Overshoot in percent of the step.
+    pub overshoot_percent: Option<f64>,
+    /// Integral of the absolute error, rad s.
+    pub iae: Option<f64>,
+    /// Integral of the squared error, rad^2 s.
+    pub ise: Option<f64>,
+    /// Integral of time times absolute error, rad s^2.
+    pub itae: Option<f64>,
+}
+
+/// One of the paper's claims with its verdict.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// Short identifier (`monotonic`, `never_below_pd`, `convergence`, `steady_state`).
+    pub id: String,
+    /// The claim as the paper states it.
+    pub statement: String,
+    /// Whether it held in this run.
+    pub held: bool,
+    /// The measured numbers behind the verdict.
+    pub evidence: String,
+}
+
+/// The content of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Number of learning experiments.
+    pub experiments: usize,
+    /// Trials per experiment.
+    pub trials: usize,
+    /// Seed of the set.
+    pub seed: u64,
+    /// Wall time of the run that wrote this summary, in s (a resumed run counts only itself).
+    pub wall_seconds: f64,
+    /// Number of experiments whose learner went non-finite.
+    pub diverged_experiments: usize,
+    /// Which experiments diverged, when and why.
+    pub divergences: Vec<DivergenceSummary>,
+    /// Mean MLAC trial reward (with exploration) over the last 100 trials and the experiments.
+    pub mlac_mean_reward_last100: Option<f64>,
+    /// Mean reward of the PD alone on the same references (paired), same trials.
+    pub pd_mean_reward_last100: Option<f64>,
+    /// `mlac_mean_reward_last100 - pd_mean_reward_last100`.
+    pub final_improvement: Option<f64>,
+    /// First trial at which the moving mean improvement reaches 90 % of the final one.
+    pub convergence_trial: Option<usize>,
+    /// Window of the moving mean and of the windows, in trials.
+    pub analysis_window: usize,
+    /// Windows whose mean MLAC reward over experiments is below the paired PD mean.
+    pub windows_below_pd: usize,
+    /// Single trials whose mean MLAC reward over experiments is below the paired PD mean.
+    pub trials_below_pd: usize,
+    /// The windows of the analysis.
+    pub windows: Vec<WindowSummary>,
+    /// The monotonicity check of claim 1.
+    pub monotonicity: Monotonicity,
+    /// Greedy rewards after learning and of the baselines.
+    pub greedy_final: GreedyFinal,
+    /// Step-response metrics.
+    pub step_responses: Vec<StepResponseSummary>,
+    /// The paper's claims with their verdicts.
+    pub claims: Vec<Claim>,
+}
+
+/// Per-trial statistics for Fig. 4.
+#[derive(Debug, Clone)]
+pub struct LearningCurves {
+    /// MLAC trial reward per trial, over experiments.
+    pub mlac: Vec<MeanInterval>,
+    /// Paired PD trial reward per trial, over experiments.
+    pub pd: Vec<MeanInterval>,
+    /// Trials completed at each greedy evaluation.
+    pub greedy_after_trials: Vec<usize>,
+    /// Greedy MLAC reward (mean over the greedy references) at each evaluation, over experiments.
+    pub greedy_mlac: Vec<MeanInterval>,
+    /// The PD's reward, mean over the greedy references.
+    pub greedy_pd: f64,
+}
+
+/// The learned compensation against the angle, for the actor figure.
+#[derive(Debug, Clone)]
+pub struct ActorCurves {
+    /// Angles phi in rad, on [-pi, pi].
+    pub angles: Vec<f64>,
+    /// Compensation in V at rest (phi_dot = 0) of each experiment that did not diverge.
+    pub learned: Vec<(usize, Vec<f64>)>,
+    /// Mean over those experiments.
+    pub mean: Vec<f64>,
+    /// The exact gravity feed-forward -(R/K) M g l sin phi, saturated like any input.
+    pub gravity: Vec<f64>,
+}
+
+/// Everything the outputs are made from.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    /// The summary (with `wall_seconds` 0 until the caller sets it).
+    pub summary: Summary,
+    /// Fig. 4's curves.
+    pub curves: LearningCurves,
+    /// Step responses of the baselines, per step reference.
+    pub baseline_steps: Vec<(ControllerKind, Trajectory)>,
+    /// Step responses of each finished experiment's learned compensator.
+    pub mlac_steps: Vec<(usize, Trajectory)>,
+    /// The actor figure's curves.
+    pub actor: ActorCurves,
+}
+
+/// Per-experiment matrices over the experiments that did not diverge.
+struct Finished<'a> {
+    records: Vec<&'a ExperimentRecord>,
+}
+
+impl Finished<'_> {
+    fn column(&self, trial_idx: usize, select: impl Fn(&ExperimentRecord) -> &[f64]) -> Vec<f64> {
+        self.records
+            .iter()
+            .map(|record| select(record)[trial_idx])
+            .collect()
+    }
+
+    fn improvement(&self, trial_idx: usize) -> Vec<f64> {
+        self.records
+            .iter()
+            .map(|record| record.mlac_rewards[trial_idx] - record.pd_rewards[trial_idx])
+            .collect()
+    }
+
+    fn window_mean(
+        &self,
+        first: usize,
+        end: usize,
+        select: impl Fn(&ExperimentRecord) -> &[f64],
+    ) -> Vec<f64> {
+        self.records
+            .iter()
+            .map(|record| mean(&select(record)[first..end]))
+            .collect()
+    }
+}
+
+fn step_summary(
+    reference: f64,
+    controller: &str,
+    metrics: &[nominal_control::metrics::StepMetrics],
+) -> StepResponseSummary {
+    let average = |field: fn(&nominal_control::metrics::StepMetrics) -> f64| {
+        finite(mean(&metrics.iter().map(field).collect::<Vec<_>>()))
+    };
+    StepResponseSummary {
+        reference,
+        controller: controller.to_owned(),
+        steady_state_error: average(|m| m.steady_state_error),
+        rise_time: average(|m| m.rise_time),
+        settling_time: average(|m| m.settling_time),
+        overshoot_percent: average(|m| m.overshoot_percent),
+        iae: average(|m| m.iae),
+        ise: average(|m| m.ise),
+        itae: average(|m| m.itae),
+    }
+}
+
+/// Analyses the finished experiments of a set (sorted by index, one per experiment).
+pub fn analyse(setup: &Setup, records: &[ExperimentRecord]) -> Result<Analysis, RunnerError> {
+    let settings = &setup.config().experiment;
+    let trials = settings.trials;
+    let window = settings.analysis_window;
+    let finished = Finished {
+        records: records.iter().filter(|record| !record.diverged()).collect(),
+    };
+    let n_finished = finished.records.len();
+
+    let divergences: Vec<DivergenceSummary> = records
+        .iter()
+        .filter_map(|record| {
+            record
+                .divergence
+                .as_ref()
+                .map(|divergence| DivergenceSummary {
+                    experiment: record.index,
+                    trial: divergence.trial,
+                    reason: divergence.reason.clone(),
+                })
+        })
+        .collect();
+
+    // Per-trial curves.
+    let mlac_curve: Vec<MeanInterval> = (0..trials)
+        .map(|t| mean_interval(&finished.column(t, |r| &r.mlac_rewards)))
+        .collect();
+    let pd_curve: Vec<MeanInterval> = (0..trials)
+        .map(|t| mean_interval(&finished.column(t, |r| &r.pd_rewards)))
+        .collect();
+    let improvement: Vec<f64> = (0..trials)
+        .map(|t| mean(&finished.improvement(t)))
+        .collect();
+    let trials_below_pd = improvement.iter().filter(|&&value| value < 0.0).count();
+
+    let last_start = trials.saturating_sub(LAST_TRIALS);
+    let mlac_last = finite(mean(
+        &finished.window_mean(last_start, trials, |r| &r.mlac_rewards),
+    ));
+    let pd_last = finite(mean(
+        &finished.window_mean(last_start, trials, |r| &r.pd_rewards),
+    ));
+    let final_improvement = finite(mean(&improvement[last_start..]));
+
+    let smoothed = trailing_mean(&improvement, window);
+    let convergence_trial =
+        final_improvement
+            .filter(|&value| value > 0.0)
+            .and_then(|final_value| {
+                smoothed
+                    .iter()
+                    .position(|&value| value >= CONVERGENCE_FRACTION * final_value)
+                    .map(|idx| idx + 1)
+            });
+
+    // Windows.
+    let mut windows = Vec::new();
+    let mut previous: Option<Vec<f64>> = None;
+    let mut monotonicity = Monotonicity {
+        decreases: 0,
+        significant_decreases: 0,
+        largest_decrease: None,
+    };
+    let mut windows_below_pd = 0;
+    for first in (0..trials).step_by(window) {
+        let end = (first + window).min(trials);
+        let mlac = finished.window_mean(first, end, |r| &r.mlac_rewards);
+        let pd = finished.window_mean(first, end, |r| &r.pd_rewards);
+        let gains: Vec<f64> = mlac.iter().zip(&pd).map(|(m, p)| m - p).collect();
+        let gain = mean_interval(&gains);
+        if gain.mean < 0.0 {
+            windows_below_pd += 1;
+        }
+        let (change, change_half_width) = match &previous {
+            Some(before) => {
+                let changes: Vec<f64> = gains
+                    .iter()
+                    .zip(before)
+                    .map(|(now, then)| now - then)
+                    .collect();
+                let change = mean_interval(&changes);
+                if change.mean < 0.0 {
+                    monotonicity.decreases += 1;
+                    let significant = if n_finished >= 2 {
+                        change.upper() < 0.0
+                    } else {
+                        true
+                    };
+                    if significant {
+                        monotonicity.significant_decreases += 1;
+                    }
+                    let drop = -change.mean;
+                    monotonicity.largest_decrease = Some(
+                        monotonicity
+                            .largest_decrease
+                            .map_or(drop, |d: f64| d.max(drop)),
+                    );
+                }
+                (finite(change.mean), finite(change.half_width))
+            }
+            None => (None, None),
+        };
+        windows.push(WindowSummary {
+            first_trial: first + 1,
+            last_trial: end,
+            mlac_mean: finite(mean(&mlac)),
+            pd_mean: finite(mean(&pd)),
+            improvement_half_width: finite(gain.half_width),
+            change,
+            change_half_width,
+        });
+        previous = Some(gains);
+    }
+
+    // Greedy evaluations.
+    let greedy_references = settings.greedy_references.clone();
+    let baseline_greedy = |kind: ControllerKind| -> Result<Vec<Option<f64>>, RunnerError> {
+        greedy_references
+            .iter()
+            .map(|&reference| trial_reward(setup, kind, None, reference).map(finite))
+            .collect()
+    };
+    let greedy_pd_rewards = baseline_greedy(ControllerKind::Pd)?;
+    let greedy_mlac_final: Vec<Option<f64>> = (0..greedy_references.len())
+        .map(|ref_idx| {
+            let values: Vec<f64> = finished
+                .records
+                .iter()
+                .filter_map(|record| {
+                    record
+                        .greedy
+                        .last()
+                        .map(|evaluation| evaluation.rewards[ref_idx])
+                })
+                .collect();
+            finite(mean(&values))
+        })
+        .collect();
+    let greedy_after_trials: Vec<usize> = finished
+        .records
+        .first()
+        .map(|record| {
+            record
+                .greedy
+                .iter()
+                .map(|evaluation| evaluation.after_trials)
+                .collect()
+        })
+        .unwrap_or_default();
+    let greedy_mlac_curve: Vec<MeanInterval> = (0..greedy_after_trials.len())
+        .map(|eval_idx| {
+            let values: Vec<f64> = finished
+                .records
+                .iter()
+                .map(|record| mean(&record.greedy[eval_idx].rewards))
+                .collect();
+            mean_interval(&values)
+        })
+        .collect();
+    let greedy_final = GreedyFinal {
+        references: greedy_references.clone(),
+        mlac: greedy_mlac_final,
+        pd: greedy_pd_rewards.clone(),
+        pid: baseline_greedy(ControllerKind::Pid)?,
+        pd_ff: baseline_greedy(ControllerKind::PdFf)?,
+    };
+    let greedy_pd = mean(
+        &greedy_pd_rewards
+            .iter()
+            .map(|value| value.unwrap_or(f64::NAN))
+            .collect::<Vec<_>>(),
+    );
+
+    // Step responses.
+    let samples = setup.step_samples();
+    let mut baseline_steps = Vec::new();
+    let mut mlac_steps = Vec::new();
+    let mut step_responses = Vec::new();
+    for &reference in &settings.step_references {
+        for kind in ControllerKind::BASELINES {
+            let trajectory = simulate(setup, kind, None, reference, samples)?;
+            step_responses.push(step_summary(
+                reference,
+                kind.name(),
+                &[trajectory.metrics()?],
+            ));
+            baseline_steps.push((kind, trajectory));
+        }
+        let mut metrics = Vec::new();
+        for record in &finished.records {
+            let trajectory = simulate(
+                setup,
+                ControllerKind::Mlac,
+                record.compensator.as_ref(),
+                reference,
+                samples,
+            )?;
+            metrics.push(trajectory.metrics()?);
+            mlac_steps.push((record.index, trajectory));
+        }
+        step_responses.push(step_summary(
+            reference,
+            ControllerKind::Mlac.name(),
+            &metrics,
+        ));
+    }
+
+    // The learned actor against the exact gravity feed-forward.
+    let arm = setup.arm();
+    let limits = arm.input_limits();
+    let angles: Vec<f64> = (0..ACTOR_GRID)
+        .map(|idx| {
+            -std::f64::consts::PI
+                + 2.0 * std::f64::consts::PI * idx as f64 / (ACTOR_GRID - 1) as f64
+        })
+        .collect();
+    let learned: Vec<(usize, Vec<f64>)> = finished
+        .records
+        .iter()
+        .filter_map(|record| {
+            let mut compensator = record.compensator.clone()?;
+            Some((
+                record.index,
+                angles
+                    .iter()
+                    .map(|&angle| compensator.compensation(&[angle, 0.0]))
+                    .collect(),
+            ))
+        })
+        .collect();
+    let actor_mean: Vec<f64> = (0..angles.len())
+        .map(|idx| {
+            mean(
+                &learned
+                    .iter()
+                    .map(|(_, values)| values[idx])
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let gravity: Vec<f64> = angles
+        .iter()
+        .map(|&angle| {
+            arm.gravity_compensation_voltage(angle)
+                .clamp(limits.0, limits.1)
+        })
+        .collect();
+
+    let mut summary = Summary {
+        experiments: settings.experiments,
+        trials,
+        seed: settings.seed,
+        wall_seconds: 0.0,
+        diverged_experiments: divergences.len(),
+        divergences,
+        mlac_mean_reward_last100: mlac_last,
+        pd_mean_reward_last100: pd_last,
+        final_improvement,
+        convergence_trial,
+        analysis_window: window,
+        windows_below_pd,
+        trials_below_pd,
+        windows,
+        monotonicity,
+        greedy_final,
+        step_responses,
+        claims: Vec::new(),
+    };
+    summary.claims = claims(&summary, n_finished);
+    Ok(Analysis {
+        summary,
+        curves: LearningCurves {
+            mlac: mlac_curve,
+            pd: pd_curve,
+            greedy_after_trials,
+            greedy_mlac: greedy_mlac_curve,
+            greedy_pd,
+        },
+        baseline_steps,
+        mlac_steps,
+        actor: ActorCurves {
+            angles,
+            learned,
+            mean: actor_mean,
+            gravity,
+        },
+    })
+}
+
+fn show(value: Option<f64>) -> String {
+    value.map_or_else(|| "n/a".to_owned(), |value| format!("{value:.3}"))
+}
+
+/// The verdicts on the paper's four claims, from a summary.
+fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
+    let window = summary.analysis_window;
+    let none_finished = n_finished == 0;
+    let monotonic = &summary.monotonicity;
+    let n_changes = summary.windows.len().saturating_sub(1);
+    let monotonic_claim = Claim {
+        id: "monotonic".to_owned(),
+        statement: "the mean improvement over PD grows monotonically".to_owned(),
+        held: !none_finished && monotonic.significant_decreases == 0,
+        evidence: format!(
+            "{} of {n_changes} consecutive {window}-trial windows decrease in mean improvement, {} significantly \
+             (95 % paired interval below zero); largest decrease {} reward/trial",
+            monotonic.decreases,
+            monotonic.significant_decreases,
+            show(monotonic.largest_decrease)
+        ),
+    };
+    let never_below = Claim {
+        id: "never_below_pd".to_owned(),
+        statement: "the learning scheme is never worse than the PD alone".to_owned(),
+        held: !none_finished && summary.windows_below_pd == 0,
+        evidence: format!(
+            "{} of {} {window}-trial windows below the paired PD (single trials: {} of {} below)",
+            summary.windows_below_pd,
+            summary.windows.len(),
+            summary.trials_below_pd,
+            summary.trials
+        ),
+    };
+    let convergence = Claim {
+        id: "convergence".to_owned(),
+        statement: "optimal performance is reached within 50 to 100 trials".to_owned(),
+        held: summary.convergence_trial.is_some_and(|trial| trial <= 100),
+        evidence: format!(
+            "90 % of the final improvement ({} reward/trial: MLAC {} vs PD {} over the last {} trials) reached at trial {} \
+             ({window}-trial trailing moving mean)",
+            show(summary.final_improvement),
+            show(summary.mlac_mean_reward_last100),
+            show(summary.pd_mean_reward_last100),
+            LAST_TRIALS.min(summary.trials),
+            summary
+                .convergence_trial
+                .map_or_else(|| "never".to_owned(), |trial| trial.to_string())
+        ),
+    };
+    let mut steady_held = !summary.step_responses.is_empty() && !none_finished;
+    let mut parts = Vec::new();
+    let references: Vec<f64> = {
+        let mut references: Vec<f64> = summary
+            .step_responses
+            .iter()
+            .map(|step| step.reference)
+            .collect();
+        references.dedup();
+        references
+    };
+    for reference in references {
+        let error_of = |controller: &str| {
+            summary
+                .step_responses
+                .iter()
+                .find(|step| step.reference == reference && step.controller == controller)
+                .and_then(|step| step.steady_state_error)
+        };
+        let (pd, mlac) = (error_of("pd"), error_of("mlac"));
+        match (pd, mlac) {
+            (Some(pd), Some(mlac)) => {
+                steady_held &= mlac.abs() <= STEADY_STATE_FRACTION * pd.abs();
+                parts.push(format!(
+                    "phi_r = {reference:.3}: PD {:.4} rad, MLAC {:.4} rad ({:.0} % of PD)",
+                    pd.abs(),
+                    mlac.abs(),
+                    100.0 * mlac.abs() / pd.abs()
+                ));
+            }
+            _ => {
+                steady_held = false;
+                parts.push(format!(
+                    "phi_r = {reference:.3}: PD {}, MLAC {}",
+                    show(pd),
+                    show(mlac)
+                ));
+            }
+        }
+    }
+    let steady_state = Claim {
+        id: "steady_state".to_owned(),
+        statement: "the steady-state error of the PD is almost completely eliminated".to_owned(),
+        held: steady_held,
+        evidence: format!(
+            "absolute steady-state error after the step response ({}; held if MLAC <= {:.0} % of PD everywhere)",
+            parts.join("; "),
+            100.0 * STEADY_STATE_FRACTION
+        ),
+    };
+    vec![monotonic_claim, never_below, convergence, steady_state]
+}

@@ -1,0 +1,403 @@
+//! The one configuration of an experiment set: plant, nominal controllers, learner and
+//! experiment protocol; loaded from JSON or TOML, unknown fields refused, every value
+//! range-checked once, in [`Setup::new`](crate::Setup::new).
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use mlac_core::LearnerConfig;
+use nominal_control::{PdConfig, PidConfig};
+use plant_arm::{ArmParams, DEFAULT_SUBSTEPS, PAPER_SAMPLE_PERIOD};
+use serde::{Deserialize, Serialize};
+
+use crate::RunnerError;
+
+/// Upper bound on `experiment.experiments`, a guard against typos that would exhaust memory.
+pub const MAX_EXPERIMENTS: usize = 10_000;
+/// Upper bound on `experiment.trials`.
+pub const MAX_TRIALS: usize = 1_000_000;
+/// Upper bound on the number of samples of one trial or one step response.
+pub const MAX_SAMPLES: usize = 10_000_000;
+/// Upper bound on the number of greedy or step references.
+pub const MAX_REFERENCES: usize = 1_000;
+
+/// The whole configuration of an experiment set, as written to `config.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// The plant and its discretisation.
+    pub plant: PlantConfig,
+    /// The nominal controllers (the PD of the scheme, the PID baseline).
+    pub nominal: NominalConfig,
+    /// The learning compensator (Table 2 in the paper preset).
+    pub learner: LearnerConfig,
+    /// The experiment protocol.
+    pub experiment: ExperimentSettings,
+}
+
+/// The plant and its zero-order-hold discretisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Physical parameters of the arm (Table 1 in the paper preset).
+    pub arm: ArmParams,
+    /// Sample period Ts in s (0.03 in the paper).
+    pub sample_period: f64,
+    /// RK4 substeps per sample.
+    pub substeps: usize,
+}
+
+/// The nominal controllers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NominalConfig {
+    /// The PD of the control scheme (and of the PD + feed-forward baseline).
+    pub pd: PdConfig,
+    /// The PID baseline.
+    pub pid: PidConfig,
+}
+
+/// A closed interval `[min, max]` with `min < max`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Interval {
+    /// Lower end.
+    pub min: f64,
+    /// Upper end.
+    pub max: f64,
+}
+
+/// The experiment protocol of the paper's Section 4.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSettings {
+    /// Number of independent learning experiments (10 in the paper).
+    pub experiments: usize,
+    /// Trials per learning experiment (400 in the paper).
+    pub trials: usize,
+    /// Duration of one trial in s (1.8 in the paper); the number of samples is
+    /// `round(trial_duration / plant.sample_period)`.
+    pub trial_duration: f64,
+    /// Seed of the whole set; each experiment derives its own streams from it.
+    pub seed: u64,
+    /// State `[phi, phi_dot]` (rad, rad/s) at which every trial starts (`[pi, 0]`: hanging down).
+    pub initial_state: [f64; 2],
+    /// The reference angle of each trial is drawn uniformly from this interval (rad); it must
+    /// lie within the critic's reference domain.
+    pub reference_range: Interval,
+    /// Reference angles (rad) of the greedy evaluations (no exploration, no learning).
+    pub greedy_references: Vec<f64>,
+    /// A greedy evaluation runs before the first trial, after every `eval_interval` trials and
+    /// after the last trial.
+    pub eval_interval: usize,
+    /// Window in trials of the analysis: the moving mean of the convergence trial, and the
+    /// windows of the monotonicity and never-below-PD checks.
+    pub analysis_window: usize,
+    /// Reference angles (rad) of the step responses after learning.
+    pub step_references: Vec<f64>,
+    /// Duration of a step response in s; the number of samples is
+    /// `round(step_duration / plant.sample_period)`.
+    pub step_duration: f64,
+}
+
+/// Format of a configuration document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigFormat {
+    /// JSON.
+    Json,
+    /// TOML.
+    Toml,
+}
+
+impl ConfigFormat {
+    /// The format named by a file's extension (`.json` or `.toml`), if any.
+    pub fn from_path(path: &Path) -> Option<Self> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "json" => Some(Self::Json),
+            "toml" => Some(Self::Toml),
+            _ => None,
+        }
+    }
+}
+
+impl ExperimentSettings {
+    /// The paper's protocol (Section 4): 10 experiments of 400 trials of 1.8 s from `[pi, 0]`,
+    /// references uniform on `[0, pi]`, greedy evaluations every 20 trials at
+    /// {0.5, 1.0, ..., 3.0}, step responses of 10 s at pi/4, pi/2 and 3 pi/4.
+    pub fn paper() -> Self {
+        Self {
+            experiments: 10,
+            trials: 400,
+            trial_duration: 1.8,
+            seed: 1,
+            initial_state: [PI, 0.0],
+            reference_range: Interval { min: 0.0, max: PI },
+            greedy_references: vec![0.5, 1.0, 1.5, 2.0, 2.5, 3.0],
+            eval_interval: 20,
+            analysis_window: 20,
+            step_references: vec![PI / 4.0, PI / 2.0, 3.0 * PI / 4.0],
+            step_duration: 10.0,
+        }
+    }
+}
+
+impl ExperimentConfig {
+    /// The paper's setup: Table 1 arm, Table 2 learner and PD gains, the protocol of
+    /// Section 4 ([`ExperimentSettings::paper`]), and the PID baseline's recommended preset.
+    pub fn paper() -> Self {
+        Self {
+            plant: PlantConfig {
+                arm: ArmParams::paper(),
+                sample_period: PAPER_SAMPLE_PERIOD,
+                substeps: DEFAULT_SUBSTEPS,
+            },
+            nominal: NominalConfig {
+                pd: PdConfig::paper(),
+                pid: PidConfig::recommended(),
+            },
+            learner: LearnerConfig::paper(),
+            experiment: ExperimentSettings::paper(),
+        }
+    }
+
+    /// Loads a configuration from a `.json` or `.toml` file (not yet range-checked: pass it to
+    /// [`Setup::new`](crate::Setup::new)). Errors name the file, and where it is known the field.
+    pub fn load(path: &Path) -> Result<Self, RunnerError> {
+        let file_error = |reason: String| RunnerError::ConfigFile {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let format = ConfigFormat::from_path(path)
+            .ok_or_else(|| file_error("unknown extension: expected .json or .toml".to_owned()))?;
+        let bytes = std::fs::read(path).map_err(|error| file_error(error.to_string()))?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| file_error("is not UTF-8 text".to_owned()))?;
+        Self::parse(&text, format).map_err(|error| file_error(error.to_string()))
+    }
+
+    /// Parses a configuration document (not yet range-checked). A parse error names the
+    /// section it lies in (`plant`, `nominal`, `learner`, `experiment`) where one can be
+    /// found, and serde's message names the field.
+    pub fn parse(text: &str, format: ConfigFormat) -> Result<Self, RunnerError> {
+        if text.trim().is_empty() {
+            return Err(RunnerError::config("(document)", "is empty"));
+        }
+        match format {
+            ConfigFormat::Json => serde_json::from_str(text).map_err(|error| {
+                let field = json_error_section(text).unwrap_or_else(|| "(document)".to_owned());
+                RunnerError::config(field, error.to_string())
+            }),
+            ConfigFormat::Toml => toml::from_str(text).map_err(|error| {
+                let field = toml_error_section(text).unwrap_or_else(|| "(document)".to_owned());
+                RunnerError::config(field, error.to_string().trim_end().to_owned())
+            }),
+        }
+    }
+
+    /// The configuration as pretty-printed JSON (the content of `config.json`).
+    pub fn to_json(&self) -> Result<String, RunnerError> {
+        serde_json::to_string_pretty(self)
+            .map(|mut text| {
+                text.push('\n');
+                text
+            })
+            .map_err(|error| RunnerError::Serialize {
+                what: "configuration".to_owned(),
+                reason: error.to_string(),
+            })
+    }
+
+    /// The configuration as TOML.
+    pub fn to_toml(&self) -> Result<String, RunnerError> {
+        toml::to_string_pretty(self).map_err(|error| RunnerError::Serialize {
+            what: "configuration".to_owned(),
+            reason: error.to_string(),
+        })
+    }
+}
+
+/// The first top-level section of a syntactically valid JSON document that does not
+/// deserialise into its type.
+fn json_error_section(text: &str) -> Option<String> {
+    let value: serde_json::Value = serde_json::from_str(text).ok()?;
+    let object = value.as_object()?;
+    let section = |name: &str| object.get(name).cloned();
+    first_bad_section(
+        section("plant").map(|v| serde_json::from_value::<PlantConfig>(v).is_err()),
+        section("nominal").map(|v| serde_json::from_value::<NominalConfig>(v).is_err()),
+        section("learner").map(|v| serde_json::from_value::<LearnerConfig>(v).is_err()),
+        section("experiment").map(|v| serde_json::from_value::<ExperimentSettings>(v).is_err()),
+    )
+}
+
+/// As [`json_error_section`], for TOML.
+fn toml_error_section(text: &str) -> Option<String> {
+    let table: toml::Table = toml::from_str(text).ok()?;
+    let section = |name: &str| table.get(name).cloned();
+    first_bad_section(
+        section("plant").map(|v| v.try_into::<PlantConfig>().is_err()),
+        section("nominal").map(|v| v.try_into::<NominalConfig>().is_err()),
+        section("learner").map(|v| v.try_into::<LearnerConfig>().is_err()),
+        section("experiment").map(|v| v.try_into::<ExperimentSettings>().is_err()),
+    )
+}
+
+fn first_bad_section(
+    plant: Option<bool>,
+    nominal: Option<bool>,
+    learner: Option<bool>,
+    experiment: Option<bool>,
+) -> Option<String> {
+    [
+        ("plant", plant),
+        ("nominal", nominal),
+        ("learner", learner),
+        ("experiment", experiment),
+    ]
+    .into_iter()
+    .find(|(_, bad)| *bad == Some(true))
+    .map(|(name, _)| name.to_owned())
+}
+
+/// Range checks that name the field path and the bad value.
+pub(crate) mod check {
+    use crate::RunnerError;
+
+    pub(crate) fn finite(field: &str, value: f64) -> Result<(), RunnerError> {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(RunnerError::config(
+                field,
+                format!("must be finite, got {value}"),
+            ))
+        }
+    }
+
+    pub(crate) fn positive(field: &str, value: f64) -> Result<(), RunnerError> {
+        finite(field, value)?;
+        if value > 0.0 {
+            Ok(())
+        } else {
+            Err(RunnerError::config(
+                field,
+                format!("must be positive, got {value}"),
+            ))
+        }
+    }
+
+    pub(crate) fn count(
+        field: &str,
+        value: usize,
+        min: usize,
+        max: usize,
+    ) -> Result<(), RunnerError> {
+        if value < min {
+            Err(RunnerError::config(
+                field,
+                format!("must be at least {min}, got {value}"),
+            ))
+        } else if value > max {
+            Err(RunnerError::config(
+                field,
+                format!("must be at most {max}, got {value}"),
+            ))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Number of samples of `duration` seconds at `sample_period`, at least `min`.
+    pub(crate) fn samples(
+        field: &str,
+        duration: f64,
+        sample_period: f64,
+        min: usize,
+    ) -> Result<usize, RunnerError> {
+        positive(field, duration)?;
+        let samples = (duration / sample_period).round();
+        if samples < min as f64 {
+            return Err(RunnerError::config(
+                field,
+                format!(
+                    "must last at least {min} sample(s) of {sample_period} s, got {duration} s"
+                ),
+            ));
+        }
+        if samples > super::MAX_SAMPLES as f64 {
+            return Err(RunnerError::config(
+                field,
+                format!(
+                    "must last at most {} samples, got {duration} s",
+                    super::MAX_SAMPLES
+                ),
+            ));
+        }
+        // In range [min, MAX_SAMPLES], so the conversion is exact.
+        Ok(samples as usize)
+    }
+
+    pub(crate) fn references(field: &str, values: &[f64]) -> Result<(), RunnerError> {
+        count(
+            &format!("{field} (length)"),
+            values.len(),
+            1,
+            super::MAX_REFERENCES,
+        )?;
+        for (idx, &value) in values.iter().enumerate() {
+            finite(&format!("{field}[{idx}]"), value)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_config_round_trips_through_json_and_toml() {
+        let config = ExperimentConfig::paper();
+        let json = config.to_json().unwrap();
+        assert_eq!(
+            ExperimentConfig::parse(&json, ConfigFormat::Json).unwrap(),
+            config
+        );
+        let toml = config.to_toml().unwrap();
+        assert_eq!(
+            ExperimentConfig::parse(&toml, ConfigFormat::Toml).unwrap(),
+            config
+        );
+    }
+
+    #[test]
+    fn parse_error_names_the_section() {
+        let mut value = serde_json::to_value(ExperimentConfig::paper()).unwrap();
+        value["experiment"]["trialz"] = serde_json::json!(3);
+        let error = ExperimentConfig::parse(&value.to_string(), ConfigFormat::Json).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.starts_with("experiment: unknown field `trialz`"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn empty_document_is_refused() {
+        let error = ExperimentConfig::parse("  \n", ConfigFormat::Toml).unwrap_err();
+        assert_eq!(error.to_string(), "(document): is empty");
+    }
+
+    #[test]
+    fn format_follows_extension() {
+        assert_eq!(
+            ConfigFormat::from_path(Path::new("a/b.JSON")),
+            Some(ConfigFormat::Json)
+        );
+        assert_eq!(
+            ConfigFormat::from_path(Path::new("b.toml")),
+            Some(ConfigFormat::Toml)
+        );
+        assert_eq!(ConfigFormat::from_path(Path::new("b.yaml")), None);
+    }
+}

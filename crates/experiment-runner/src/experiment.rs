@@ -1,0 +1,280 @@
+//! One learning experiment: consecutive trials with learning throughout (Algorithm 1), the
+//! PD alone on the same references, and greedy evaluations along the way.
+
+use mlac_core::{Compensator, Learner, LearnerError};
+use nominal_control::{Controller, compose};
+use plant_arm::Plant;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::{ControllerKind, sample_reward, trial_reward};
+use crate::{Observer, RunnerError, Setup};
+
+/// Greedy rewards (no exploration, no learning) at the configured greedy references.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GreedyEvaluation {
+    /// Number of learning trials completed before the evaluation (0: before learning).
+    pub after_trials: usize,
+    /// Trial reward at each greedy reference, in the configured order.
+    pub rewards: Vec<f64>,
+}
+
+/// Where and why an experiment's learner went non-finite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// The trial (1-based) during which the learner failed; trials before it completed.
+    pub trial: usize,
+    /// The learner's error.
+    pub reason: String,
+}
+
+/// Everything one learning experiment produced: the content of `experiments/NNN.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentRecord {
+    /// Index of the experiment in the set (0-based).
+    pub index: usize,
+    /// Fingerprint of the configuration that produced it (see [`config_digest`]).
+    pub config_digest: String,
+    /// Seed of this experiment's learner (see [`learner_seed`]).
+    pub learner_seed: u64,
+    /// Reference angle of each trial in rad (all trials, also after a divergence).
+    pub references: Vec<f64>,
+    /// Cumulative reward of each completed learning trial (with exploration and learning).
+    pub mlac_rewards: Vec<f64>,
+    /// Cumulative reward of the PD alone on each trial's reference (paired).
+    pub pd_rewards: Vec<f64>,
+    /// Greedy evaluations, in order.
+    pub greedy: Vec<GreedyEvaluation>,
+    /// Set if the learner went non-finite.
+    pub divergence: Option<Divergence>,
+    /// The learned compensator after the last trial; `None` if the experiment diverged.
+    pub compensator: Option<Compensator>,
+}
+
+impl ExperimentRecord {
+    /// True if the learner went non-finite.
+    pub fn diverged(&self) -> bool {
+        self.divergence.is_some()
+    }
+}
+
+/// A finished experiment with its learner's final state.
+#[derive(Debug, Clone)]
+pub struct ExperimentOutcome {
+    /// What the experiment produced.
+    pub record: ExperimentRecord,
+    /// The learner after the last trial (or at the failure, for a diverged experiment).
+    pub learner: Learner,
+}
+
+/// One step of the splitmix64 generator: a bijective 64-bit mix.
+fn splitmix64(value: u64) -> u64 {
+    let mut z = value.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The learner seed of experiment `index` of a set seeded with `seed`:
+/// `splitmix64(splitmix64(seed) ^ index)`, distinct for distinct indices.
+pub fn learner_seed(seed: u64, index: usize) -> u64 {
+    splitmix64(splitmix64(seed) ^ index as u64)
+}
+
+/// The reference angle of each trial of experiment `index`: uniform on the configured range,
+/// from ChaCha8 seeded with the set's seed on stream `index` (value-stable across versions).
+pub fn reference_sequence(setup: &Setup, index: usize) -> Vec<f64> {
+    let settings = &setup.config().experiment;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    rng.set_stream(index as u64);
+    let range = settings.reference_range;
+    (0..settings.trials)
+        .map(|_| range.min + (range.max - range.min) * rng.random::<f64>())
+        .collect()
+}
+
+/// FNV-1a 64-bit hash of the configuration's JSON, as 16 hex digits: the fingerprint that
+/// ties an experiment file to the configuration that produced it.
+pub fn config_digest(setup: &Setup) -> Result<String, RunnerError> {
+    let json = setup.config().to_json()?;
+    let hash = json.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    Ok(format!("{hash:016x}"))
+}
+
+/// One learning trial of Algorithm 1: from the initial state, the PD plus the learner's
+/// compensation (with exploration) through the saturation, the learner updated after every
+/// sample with what of its compensation actually reached the plant. Returns the trial's
+/// cumulative reward.
+pub(crate) fn learning_trial<C: Controller<2>>(
+    setup: &Setup,
+    learner: &mut Learner,
+    nominal: &mut C,
+    reference: f64,
+) -> Result<f64, LearnerError> {
+    let arm = setup.arm();
+    let integrator = setup.integrator();
+    let limits = arm.input_limits();
+    let reference_state = [reference, 0.0];
+    nominal.reset();
+    let mut state = setup.config().experiment.initial_state;
+    let mut compensation = learner.begin_trial(&state, &reference_state)?;
+    let mut reward = 0.0;
+    for _ in 0..setup.trial_samples() {
+        let input = compose(
+            nominal.control(&state, &reference_state),
+            compensation,
+            limits,
+        );
+        let next_state = integrator.step(arm, &state, input.applied);
+        reward += sample_reward(next_state[0], reference);
+        compensation = learner.step(&next_state, &reference_state, input.applied_compensation)?;
+        state = next_state;
+    }
+    Ok(reward)
+}
+
+/// Whether a learner error is a divergence (recorded) rather than a failure (raised).
+fn is_divergence(error: &LearnerError) -> bool {
+    matches!(
+        error,
+        LearnerError::NonFinite { .. } | LearnerError::NonFiniteInput { .. }
+    )
+}
+
+fn greedy_evaluation(
+    setup: &Setup,
+    compensator: &Compensator,
+    after_trials: usize,
+) -> Result<GreedyEvaluation, RunnerError> {
+    let rewards = setup
+        .config()
+        .experiment
+        .greedy_references
+        .iter()
+        .map(|&reference| trial_reward(setup, ControllerKind::Mlac, Some(compensator), reference))
+        .collect::<Result<_, _>>()?;
+    Ok(GreedyEvaluation {
+        after_trials,
+        rewards,
+    })
+}
+
+/// Runs learning experiment `index`: the configured number of trials with learning
+/// throughout, the PD alone on the same references, greedy evaluations before the first
+/// trial, every `eval_interval` trials and after the last. A learner that goes non-finite
+/// ends the experiment as diverged (recorded, not an error).
+pub fn run_experiment(
+    setup: &Setup,
+    index: usize,
+    observer: &dyn Observer,
+) -> Result<ExperimentOutcome, RunnerError> {
+    let settings = &setup.config().experiment;
+    let seed = learner_seed(settings.seed, index);
+    let mut learner = setup.learner(seed)?;
+    let references = reference_sequence(setup, index);
+    let pd_rewards = references
+        .iter()
+        .map(|&reference| trial_reward(setup, ControllerKind::Pd, None, reference))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut nominal = setup.pd();
+    let mut mlac_rewards = Vec::with_capacity(settings.trials);
+    let mut greedy = vec![greedy_evaluation(setup, &learner.compensator(), 0)?];
+    let mut divergence = None;
+    for (trial_idx, &reference) in references.iter().enumerate() {
+        match learning_trial(setup, &mut learner, &mut nominal, reference) {
+            Ok(reward) => mlac_rewards.push(reward),
+            Err(error) if is_divergence(&error) => {
+                divergence = Some(Divergence {
+                    trial: trial_idx + 1,
+                    reason: error.to_string(),
+                });
+                break;
+            }
+            Err(source) => {
+                return Err(RunnerError::Learner {
+                    experiment: index,
+                    source,
+                });
+            }
+        }
+        let completed = trial_idx + 1;
+        if completed % settings.eval_interval == 0 || completed == settings.trials {
+            greedy.push(greedy_evaluation(setup, &learner.compensator(), completed)?);
+        }
+        observer.trial_finished(index, completed);
+    }
+
+    let compensator = divergence.is_none().then(|| learner.compensator());
+    let record = ExperimentRecord {
+        index,
+        config_digest: config_digest(setup)?,
+        learner_seed: seed,
+        references,
+        mlac_rewards,
+        pd_rewards,
+        greedy,
+        divergence,
+        compensator,
+    };
+    Ok(ExperimentOutcome { record, learner })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ExperimentConfig, NoObserver};
+
+    fn tiny_setup() -> Setup {
+        let mut config = ExperimentConfig::paper();
+        config.experiment.trials = 5;
+        config.experiment.eval_interval = 2;
+        config.experiment.analysis_window = 2;
+        config.experiment.greedy_references = vec![1.0, 2.0];
+        Setup::new(config).unwrap()
+    }
+
+    #[test]
+    fn seeds_differ_per_experiment_and_are_stable() {
+        assert_ne!(learner_seed(1, 0), learner_seed(1, 1));
+        assert_ne!(learner_seed(1, 0), learner_seed(2, 0));
+        assert_eq!(learner_seed(7, 3), learner_seed(7, 3));
+    }
+
+    #[test]
+    fn references_lie_in_range_and_differ_per_stream() {
+        let setup = tiny_setup();
+        let first = reference_sequence(&setup, 0);
+        let second = reference_sequence(&setup, 1);
+        assert_eq!(first.len(), 5);
+        assert_ne!(first, second);
+        assert!(
+            first
+                .iter()
+                .chain(&second)
+                .all(|&r| (0.0..std::f64::consts::PI).contains(&r))
+        );
+        assert_eq!(first, reference_sequence(&setup, 0));
+    }
+
+    #[test]
+    fn experiment_records_every_trial_and_evaluation() {
+        let setup = tiny_setup();
+        let outcome = run_experiment(&setup, 0, &NoObserver).unwrap();
+        let record = &outcome.record;
+        assert!(!record.diverged());
+        assert_eq!(record.mlac_rewards.len(), 5);
+        assert_eq!(record.pd_rewards.len(), 5);
+        let after: Vec<usize> = record.greedy.iter().map(|g| g.after_trials).collect();
+        assert_eq!(after, [0, 2, 4, 5]);
+        assert!(record.greedy.iter().all(|g| g.rewards.len() == 2));
+        assert!(record.compensator.is_some());
+        // Deterministic: the same experiment again gives the same rewards.
+        let again = run_experiment(&setup, 0, &NoObserver).unwrap();
+        assert_eq!(again.record.mlac_rewards, record.mlac_rewards);
+    }
+}

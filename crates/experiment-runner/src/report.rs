@@ -1,0 +1,306 @@
+//! `report.md`: the paper's claims as held / not held with the measured numbers, the tables
+//! behind them, and the deviations from the paper's setup.
+//!
+//! The report holds no wall time, so that a resumed run writes the same bytes as an
+//! uninterrupted one.
+
+use crate::analysis::{CONVERGENCE_FRACTION, LAST_TRIALS, STEADY_STATE_FRACTION, Summary};
+use crate::{ExperimentConfig, RunnerError, Setup};
+
+/// Where the implementation's own choices and deviations from the paper are documented.
+pub const DEVIATIONS_DOC: &str = "docs/paper-deviations.md";
+
+fn show(value: Option<f64>, digits: usize) -> String {
+    value.map_or_else(|| "n/a".to_owned(), |value| format!("{value:.digits$}"))
+}
+
+/// Leaf-by-leaf differences between two JSON values, as (dotted path, paper, used).
+fn json_differences(
+    path: &str,
+    paper: &serde_json::Value,
+    used: &serde_json::Value,
+    out: &mut Vec<(String, String, String)>,
+) {
+    use serde_json::Value;
+    match (paper, used) {
+        (Value::Object(paper_map), Value::Object(used_map)) => {
+            for (key, paper_value) in paper_map {
+                let child = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
+                match used_map.get(key) {
+                    Some(used_value) => json_differences(&child, paper_value, used_value, out),
+                    None => out.push((child, paper_value.to_string(), "(absent)".to_owned())),
+                }
+            }
+            for (key, used_value) in used_map {
+                if !paper_map.contains_key(key) {
+                    let child = if path.is_empty() {
+                        key.clone()
+                    } else {
+                        format!("{path}.{key}")
+                    };
+                    out.push((child, "(absent)".to_owned(), used_value.to_string()));
+                }
+            }
+        }
+        _ if paper != used => out.push((path.to_owned(), paper.to_string(), used.to_string())),
+        _ => {}
+    }
+}
+
+/// The configuration fields that differ from [`ExperimentConfig::paper`].
+pub fn differences_from_paper(
+    config: &ExperimentConfig,
+) -> Result<Vec<(String, String, String)>, RunnerError> {
+    let serialize = |config: &ExperimentConfig| {
+        serde_json::to_value(config).map_err(|error| RunnerError::Serialize {
+            what: "configuration".to_owned(),
+            reason: error.to_string(),
+        })
+    };
+    let mut differences = Vec::new();
+    json_differences(
+        "",
+        &serialize(&ExperimentConfig::paper())?,
+        &serialize(config)?,
+        &mut differences,
+    );
+    Ok(differences)
+}
+
+/// Renders `report.md`.
+pub fn render(setup: &Setup, summary: &Summary) -> Result<String, RunnerError> {
+    let config = setup.config();
+    let settings = &config.experiment;
+    let mut text = String::new();
+    let mut line = |content: String| {
+        text.push_str(&content);
+        text.push('\n');
+    };
+    line("# Reproduction report".to_owned());
+    line(String::new());
+    line(format!(
+        "{} learning experiments of {} trials; each trial {} s ({} samples of {} s) from x0 = [{:.4}, {:.4}], \
+         reference angle uniform on [{:.4}, {:.4}] rad drawn per trial; seed {}.",
+        settings.experiments,
+        settings.trials,
+        settings.trial_duration,
+        setup.trial_samples(),
+        config.plant.sample_period,
+        settings.initial_state[0],
+        settings.initial_state[1],
+        settings.reference_range.min,
+        settings.reference_range.max,
+        settings.seed
+    ));
+    line(format!(
+        "Diverged experiments: {} of {}{}.",
+        summary.diverged_experiments,
+        summary.experiments,
+        if summary.diverged_experiments > 0 {
+            " (excluded from all means; see Divergences)"
+        } else {
+            ""
+        }
+    ));
+    line(String::new());
+
+    line("## Claims".to_owned());
+    line(String::new());
+    for (number, claim) in summary.claims.iter().enumerate() {
+        line(format!(
+            "{}. **{}: {}.** {}.",
+            number + 1,
+            claim.statement,
+            if claim.held { "HELD" } else { "NOT HELD" },
+            claim.evidence
+        ));
+    }
+    line(String::new());
+
+    line("## Learning experiment".to_owned());
+    line(String::new());
+    line("| quantity | value |".to_owned());
+    line("|---|---|".to_owned());
+    let last = LAST_TRIALS.min(summary.trials);
+    line(format!(
+        "| MLAC mean trial reward, last {last} trials (learning, with exploration) | {} |",
+        show(summary.mlac_mean_reward_last100, 3)
+    ));
+    line(format!(
+        "| PD mean trial reward, last {last} trials (same references) | {} |",
+        show(summary.pd_mean_reward_last100, 3)
+    ));
+    line(format!(
+        "| final improvement (MLAC - PD) | {} |",
+        show(summary.final_improvement, 3)
+    ));
+    line(format!(
+        "| convergence trial (90 % of final improvement, {}-trial moving mean) | {} |",
+        summary.analysis_window,
+        summary
+            .convergence_trial
+            .map_or_else(|| "never".to_owned(), |trial| trial.to_string())
+    ));
+    line(format!(
+        "| {}-trial windows below PD | {} of {} |",
+        summary.analysis_window,
+        summary.windows_below_pd,
+        summary.windows.len()
+    ));
+    line(format!(
+        "| single trials below PD (mean over experiments) | {} of {} |",
+        summary.trials_below_pd, summary.trials
+    ));
+    line(String::new());
+
+    line("## Greedy evaluation after the last trial".to_owned());
+    line(String::new());
+    line("Cumulative reward of one trial, no exploration, no learning (MLAC: mean over experiments).".to_owned());
+    line(String::new());
+    line("| phi_r [rad] | PD + MLAC | PD | PID | PD + exact feed-forward |".to_owned());
+    line("|---|---|---|---|---|".to_owned());
+    let greedy = &summary.greedy_final;
+    for (idx, reference) in greedy.references.iter().enumerate() {
+        let cell = |values: &[Option<f64>]| show(values.get(idx).copied().flatten(), 2);
+        line(format!(
+            "| {reference:.3} | {} | {} | {} | {} |",
+            cell(&greedy.mlac),
+            cell(&greedy.pd),
+            cell(&greedy.pid),
+            cell(&greedy.pd_ff)
+        ));
+    }
+    line(String::new());
+
+    line(format!(
+        "## Step responses ({} s from phi = {:.4})",
+        settings.step_duration, settings.initial_state[0]
+    ));
+    line(String::new());
+    line("MLAC rows are the mean of each metric over the experiments; n/a where a response does not define it.".to_owned());
+    line(String::new());
+    line("| phi_r [rad] | controller | steady-state error [rad] | rise time [s] | settling time [s] | overshoot [%] | IAE | ISE | ITAE |".to_owned());
+    line("|---|---|---|---|---|---|---|---|---|".to_owned());
+    for step in &summary.step_responses {
+        line(format!(
+            "| {:.4} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            step.reference,
+            step.controller,
+            show(step.steady_state_error, 4),
+            show(step.rise_time, 3),
+            show(step.settling_time, 3),
+            show(step.overshoot_percent, 1),
+            show(step.iae, 3),
+            show(step.ise, 3),
+            show(step.itae, 3)
+        ));
+    }
+    line(String::new());
+
+    line("## Divergences".to_owned());
+    line(String::new());
+    if summary.divergences.is_empty() {
+        line("None: every learner stayed finite.".to_owned());
+    }
+    for divergence in &summary.divergences {
+        line(format!(
+            "- experiment {} diverged in trial {}: {}",
+            divergence.experiment, divergence.trial, divergence.reason
+        ));
+    }
+    line(String::new());
+
+    line("## How the verdicts are made".to_owned());
+    line(String::new());
+    line(format!(
+        "- Means are over the experiments that did not diverge; the improvement of a trial is the mean over \
+         experiments of MLAC reward minus the PD alone's reward on the same reference. The final improvement is its \
+         mean over the last {last} trials."
+    ));
+    line(format!(
+        "- (1) Monotonic: the trials are cut into consecutive {w}-trial windows; the claim holds if no window's mean \
+         improvement is significantly below the previous window's (the 95 % Student-t interval of the paired \
+         per-experiment change lies entirely below zero).",
+        w = summary.analysis_window
+    ));
+    line(format!(
+        "- (2) Never worse than PD: the claim holds if no {}-trial window has a mean MLAC reward below the paired PD mean.",
+        summary.analysis_window
+    ));
+    line(format!(
+        "- (3) Convergence: the convergence trial is the first trial at which the trailing {}-trial moving mean of the \
+         improvement reaches {:.0} % of the final improvement; the claim holds if it is at most 100.",
+        summary.analysis_window,
+        100.0 * CONVERGENCE_FRACTION
+    ));
+    line(format!(
+        "- (4) Steady state: the claim holds if at every step reference the MLAC's absolute steady-state error (mean \
+         over experiments) is at most {:.0} % of the PD's.",
+        100.0 * STEADY_STATE_FRACTION
+    ));
+    line(String::new());
+
+    line("## Deviations from the paper".to_owned());
+    line(String::new());
+    let differences = differences_from_paper(config)?;
+    if differences.is_empty() {
+        line(
+            "Configuration: identical to the paper preset (`mlac config --preset paper`)."
+                .to_owned(),
+        );
+    } else {
+        line("Configuration fields that differ from the paper preset (`mlac config --preset paper`):".to_owned());
+        line(String::new());
+        line("| field | paper preset | this run |".to_owned());
+        line("|---|---|---|".to_owned());
+        for (path, paper, used) in differences {
+            line(format!("| `{path}` | {paper} | {used} |"));
+        }
+    }
+    line(String::new());
+    line(format!(
+        "The implementation's choices where the paper is ambiguous, and their measured effects, are documented in \
+         `{DEVIATIONS_DOC}`."
+    ));
+    line(String::new());
+    line("## Files".to_owned());
+    line(String::new());
+    line("`fig4.svg/png` learning curves, `fig5.svg/png` step responses, `actor.svg/png` learned compensation, \
+          `trials.csv`, `step_responses.csv`, `summary.json`, `config.json` (the exact configuration), \
+          `experiments/NNN.json` (each experiment's raw results)."
+        .to_owned());
+    Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_preset_has_no_differences() {
+        assert!(
+            differences_from_paper(&ExperimentConfig::paper())
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn differences_name_the_field() {
+        let mut config = ExperimentConfig::paper();
+        config.experiment.trials = 7;
+        let differences = differences_from_paper(&config).unwrap();
+        assert_eq!(
+            differences,
+            [(
+                "experiment.trials".to_owned(),
+                "400".to_owned(),
+                "7".to_owned()
+            )]
+        );
+    }
+}

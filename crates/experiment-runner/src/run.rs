@@ -1,0 +1,260 @@
+//! Experiment sets on disk: `reproduce` (everything of the paper's Section 4) and `train`
+//! (the learning experiments and their models), each experiment written as soon as it
+//! finishes so that an interrupted run resumes where it stopped.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use mlac_core::{Compensator, Learner};
+use rayon::prelude::*;
+
+use crate::analysis::{Summary, analyse};
+use crate::experiment::{ExperimentOutcome, ExperimentRecord, config_digest, run_experiment};
+use crate::output::{step_responses_csv, to_json, trials_csv, write_atomic};
+use crate::{Observer, RunnerError, Setup, plots, report};
+
+/// Where and how to run an experiment set.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Worker threads; results do not depend on it.
+    pub jobs: usize,
+    /// Keep the finished experiments found in `out/experiments/` and run only the others.
+    /// Without it, earlier experiment files in `out` are discarded.
+    pub resume: bool,
+}
+
+/// What a reproduction produced besides its files.
+#[derive(Debug, Clone)]
+pub struct ReproduceOutcome {
+    /// The content of `summary.json`.
+    pub summary: Summary,
+    /// Seconds spent drawing the figures (part of `summary.wall_seconds`).
+    pub figure_seconds: f64,
+    /// Experiments taken from disk instead of being run (`--resume`).
+    pub resumed_experiments: usize,
+}
+
+/// The file of experiment `index` in an output folder: `experiments/NNN.json`.
+pub fn experiment_path(out: &Path, index: usize) -> PathBuf {
+    out.join("experiments").join(format!("{index:03}.json"))
+}
+
+/// The saved learner of experiment `index` written by `train`: `models/NNN.json`.
+pub fn model_path(out: &Path, index: usize) -> PathBuf {
+    out.join("models").join(format!("{index:03}.json"))
+}
+
+fn output_error(path: &Path, error: impl std::fmt::Display) -> RunnerError {
+    RunnerError::OutputDir {
+        path: path.to_path_buf(),
+        reason: error.to_string(),
+    }
+}
+
+/// Creates the output folder and its `experiments/` folder and writes `config.json`; any
+/// failure here is an unusable output folder.
+fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
+    fs::create_dir_all(out.join("experiments")).map_err(|error| output_error(out, error))?;
+    write_atomic(
+        &out.join("config.json"),
+        setup.config().to_json()?.as_bytes(),
+    )
+    .map_err(|error| output_error(out, error))?;
+    // A summary from an earlier run must not make an unfinished one look complete.
+    match fs::remove_file(out.join("summary.json")) {
+        Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(output_error(out, error)),
+        _ => Ok(()),
+    }
+}
+
+/// Removes experiment files (`NNN.json`) left by an earlier run.
+fn discard_experiment_files(out: &Path) -> Result<(), RunnerError> {
+    let dir = out.join("experiments");
+    let entries = fs::read_dir(&dir).map_err(|error| output_error(&dir, error))?;
+    for entry in entries {
+        let path = entry.map_err(|error| output_error(&dir, error))?.path();
+        let is_experiment = path.extension().is_some_and(|ext| ext == "json")
+            && path
+                .file_stem()
+                .and_then(|stem| stem.to_str())
+                .is_some_and(|stem| stem.bytes().all(|b| b.is_ascii_digit()));
+        if is_experiment {
+            fs::remove_file(&path).map_err(|error| output_error(&path, error))?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads a finished experiment and checks that it belongs to this configuration.
+fn load_record(path: &Path, index: usize, digest: &str) -> Result<ExperimentRecord, RunnerError> {
+    let resume_error = |reason: String| RunnerError::Resume {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = fs::read(path).map_err(|error| resume_error(error.to_string()))?;
+    let record: ExperimentRecord = serde_json::from_slice(&bytes)
+        .map_err(|error| resume_error(format!("not a valid experiment file: {error}")))?;
+    if record.index != index {
+        return Err(resume_error(format!(
+            "holds experiment {}, expected {index}",
+            record.index
+        )));
+    }
+    if record.config_digest != digest {
+        return Err(resume_error(format!(
+            "was produced with another configuration (digest {}, this run {digest}); use another --out or drop --resume",
+            record.config_digest
+        )));
+    }
+    Ok(record)
+}
+
+type FinishHook<'a> = &'a (dyn Fn(&Path, &ExperimentOutcome) -> Result<(), RunnerError> + Sync);
+
+/// Runs the experiments of a set that are not on disk yet, writing each as it finishes, then
+/// reads all of them back (in index order). Returns the records and how many were resumed.
+fn run_set(
+    setup: &Setup,
+    options: &RunOptions,
+    observer: &dyn Observer,
+    on_finished: FinishHook<'_>,
+) -> Result<(Vec<ExperimentRecord>, usize), RunnerError> {
+    if options.jobs == 0 {
+        return Err(RunnerError::config("jobs", "must be at least 1, got 0"));
+    }
+    let out = options.out.as_path();
+    prepare_output(setup, out)?;
+    if !options.resume {
+        discard_experiment_files(out)?;
+    }
+    let digest = config_digest(setup)?;
+    let experiments = setup.config().experiment.experiments;
+    let mut pending = Vec::new();
+    let mut resumed = 0;
+    for index in 0..experiments {
+        let path = experiment_path(out, index);
+        if options.resume && path.exists() {
+            load_record(&path, index, &digest)?;
+            observer.experiment_resumed(index);
+            resumed += 1;
+        } else {
+            pending.push(index);
+        }
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .build()
+        .map_err(|error| RunnerError::Control {
+            what: "thread pool".to_owned(),
+            reason: error.to_string(),
+        })?;
+    pool.install(|| {
+        pending
+            .par_iter()
+            .map(|&index| {
+                observer.experiment_started(index);
+                let outcome = run_experiment(setup, index, observer)?;
+                on_finished(out, &outcome)?;
+                write_atomic(
+                    &experiment_path(out, index),
+                    &to_json(&outcome.record, "experiment record")?,
+                )?;
+                observer.experiment_finished(index);
+                Ok(())
+            })
+            .collect::<Result<Vec<()>, RunnerError>>()
+    })?;
+
+    // Every record is read back from disk, so that a resumed run and an uninterrupted one
+    // analyse exactly the same values.
+    let records = (0..experiments)
+        .map(|index| load_record(&experiment_path(out, index), index, &digest))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((records, resumed))
+}
+
+/// The paper's reproduction: the learning experiments, the baselines, greedy evaluations and
+/// step responses, written to `options.out` as `config.json`, `experiments/NNN.json`,
+/// `trials.csv`, `step_responses.csv`, `fig4`, `fig5` and `actor` (SVG and PNG), `report.md`
+/// and, last, `summary.json`.
+pub fn reproduce(
+    setup: &Setup,
+    options: &RunOptions,
+    observer: &dyn Observer,
+) -> Result<ReproduceOutcome, RunnerError> {
+    let start = Instant::now();
+    let (records, resumed_experiments) = run_set(setup, options, observer, &|_, _| Ok(()))?;
+    let out = options.out.as_path();
+    let mut analysis = analyse(setup, &records)?;
+    write_atomic(&out.join("trials.csv"), &trials_csv(&records)?)?;
+    write_atomic(
+        &out.join("step_responses.csv"),
+        &step_responses_csv(&analysis)?,
+    )?;
+    let figures_start = Instant::now();
+    plots::write_figures(&analysis, setup.trial_samples(), out)?;
+    let figure_seconds = figures_start.elapsed().as_secs_f64();
+    write_atomic(
+        &out.join("report.md"),
+        report::render(setup, &analysis.summary)?.as_bytes(),
+    )?;
+    analysis.summary.wall_seconds = start.elapsed().as_secs_f64();
+    write_atomic(
+        &out.join("summary.json"),
+        &to_json(&analysis.summary, "summary")?,
+    )?;
+    Ok(ReproduceOutcome {
+        summary: analysis.summary,
+        figure_seconds,
+        resumed_experiments,
+    })
+}
+
+/// The learning experiments alone: `config.json`, `experiments/NNN.json`, `trials.csv`, and
+/// each learner's whole state in `models/NNN.json` (a diverged learner is not saved).
+/// Returns the records in index order.
+pub fn train(
+    setup: &Setup,
+    options: &RunOptions,
+    observer: &dyn Observer,
+) -> Result<Vec<ExperimentRecord>, RunnerError> {
+    let models = options.out.join("models");
+    fs::create_dir_all(&models).map_err(|error| output_error(&models, error))?;
+    let save_model = |out: &Path, outcome: &ExperimentOutcome| {
+        if outcome.record.diverged() {
+            return Ok(());
+        }
+        write_atomic(
+            &model_path(out, outcome.record.index),
+            &to_json(&outcome.learner, "learner")?,
+        )
+    };
+    let (records, _) = run_set(setup, options, observer, &save_model)?;
+    write_atomic(&options.out.join("trials.csv"), &trials_csv(&records)?)?;
+    Ok(records)
+}
+
+/// Loads a learned compensator from a model file: a saved [`Learner`] (as `train` writes) or
+/// a saved [`Compensator`].
+pub fn load_model(path: &Path) -> Result<Compensator, RunnerError> {
+    let model_error = |reason: String| RunnerError::ModelFile {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = fs::read(path).map_err(|error| model_error(error.to_string()))?;
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        return Err(model_error("is empty".to_owned()));
+    }
+    match serde_json::from_slice::<Learner>(&bytes) {
+        Ok(learner) => Ok(learner.compensator()),
+        Err(learner_error) => serde_json::from_slice::<Compensator>(&bytes).map_err(|_| {
+            model_error(format!(
+                "is neither a saved learner nor a compensator: {learner_error}"
+            ))
+        }),
+    }
+}
