@@ -119,18 +119,55 @@ impl Partition {
     /// [`Partition::n_terms`]); see the type's documentation for the behaviour far outside.
     /// A NaN input gives NaN degrees.
     pub fn normalized_degrees(&self, z: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
+        self.normalized_degrees_pruned(z, 0.0, degrees, derivatives);
+    }
+
+    /// As [`Partition::normalized_degrees`], but terms whose normalised degree is below
+    /// `tolerance` are set to exactly 0 (with derivative 0). For a Gaussian partition they are
+    /// recognised from their log-degree before any exponential is taken, and the kept terms
+    /// are normalised among themselves (they still sum to 1); the dropped terms weigh less than
+    /// `n_terms · tolerance` in the exact normalisation. Other partitions drop the terms below
+    /// `tolerance` without renormalising. The largest term is always kept. `tolerance = 0` is
+    /// exact.
+    pub fn normalized_degrees_pruned(
+        &self,
+        z: f64,
+        tolerance: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) {
         debug_assert_eq!(degrees.len(), self.terms.len());
         debug_assert_eq!(derivatives.len(), self.terms.len());
         if self.all_gaussian {
-            self.normalized_gaussian(z, degrees, derivatives);
+            let log_cutoff = if tolerance > 0.0 {
+                tolerance.ln()
+            } else {
+                f64::NEG_INFINITY
+            };
+            self.normalized_gaussian(z, log_cutoff, degrees, derivatives);
         } else {
             self.normalized_general(z, degrees, derivatives);
+            if tolerance > 0.0 {
+                let largest = degrees.iter().copied().fold(0.0, f64::max);
+                for (w, d) in degrees.iter_mut().zip(derivatives.iter_mut()) {
+                    if *w < tolerance && *w < largest {
+                        *w = 0.0;
+                        *d = 0.0;
+                    }
+                }
+            }
         }
     }
 
     /// Softmax of the log-degrees `l_a = -(z - c_a)² / (2 s2_a)`;
     /// `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)` with `g_a = dl_a/dz = -(z - c_a) / s2_a`.
-    fn normalized_gaussian(&self, z: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
+    fn normalized_gaussian(
+        &self,
+        z: f64,
+        log_cutoff: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) {
         let mut max_log = f64::NEG_INFINITY;
         for ((log, slope), term) in degrees
             .iter_mut()
@@ -160,7 +197,13 @@ impl Partition {
         }
         let mut sum = 0.0;
         for log in degrees.iter_mut() {
-            *log = (*log - max_log).exp();
+            let shifted = *log - max_log;
+            // Terms pruned by the caller's tolerance are left out before any exponential.
+            *log = if shifted < log_cutoff {
+                0.0
+            } else {
+                shifted.exp()
+            };
             sum += *log;
         }
         let inv = 1.0 / sum;

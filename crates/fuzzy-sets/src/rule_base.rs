@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::{FuzzyError, Partition};
 
+/// Up to this many antecedents and regressor entries, Jacobians are summed in local
+/// accumulators (fast path); beyond it, straight into the caller's buffer.
+const FAST_PATH_LIMIT: usize = 8;
+
 /// Most rules a grid may have (the product of the partitions' sizes).
 pub const MAX_RULES: usize = 1 << 22;
 
@@ -100,10 +104,10 @@ pub struct Firing {
     derivatives: Vec<f64>,
     active_terms: Vec<usize>,
     active_counts: Vec<usize>,
-    counter: Vec<usize>,
     rules: Vec<usize>,
-    rule_terms: Vec<usize>,
     weights: Vec<f64>,
+    /// `∂ω_k/∂z_e` of active rule `k`, at `k · D + e`.
+    weight_derivatives: Vec<f64>,
     regressor: Vec<f64>,
 }
 
@@ -263,10 +267,9 @@ impl RuleBase {
             derivatives: vec![0.0; self.n_terms_total],
             active_terms: Vec::with_capacity(self.n_terms_total),
             active_counts: vec![0; n_antecedents],
-            counter: vec![0; n_antecedents],
             rules: Vec::with_capacity(self.n_rules),
-            rule_terms: Vec::with_capacity(self.n_rules * n_antecedents),
             weights: Vec::with_capacity(self.n_rules),
+            weight_derivatives: Vec::with_capacity(self.n_rules * n_antecedents),
             regressor: vec![0.0; self.regressor_len()],
         }
     }
@@ -277,10 +280,11 @@ impl RuleBase {
         self.fire_pruned(x, 0.0, firing);
     }
 
-    /// As [`RuleBase::fire`], but keeps only the terms whose per-variable normalised degree
-    /// exceeds `tolerance` (at least the largest one of each variable), and so only the rules
-    /// built from them. The dropped rules carry a total weight of at most `Σ_e N_e · tolerance`,
-    /// so the output is off by at most that times `max_i |β_iᵀ[r; 1]|`. `tolerance = 0` is exact.
+    /// As [`RuleBase::fire`], but keeps only the terms that
+    /// [`Partition::normalized_degrees_pruned`] keeps at `tolerance` (at least the largest one
+    /// of each variable), and so only the rules built from them. With `ε = Σ_e N_e · tolerance`
+    /// (the most weight the dropped rules can carry) the output is within
+    /// `2 ε / (1 - ε) · max_i |β_iᵀ[r; 1]|` of the exact one. `tolerance = 0` is exact.
     pub fn fire_pruned(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         assert_eq!(
@@ -292,25 +296,18 @@ impl RuleBase {
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
             let z = x[antecedent.input];
-            antecedent.partition.normalized_degrees(
-                z,
+            let (degrees, derivatives) = (
                 &mut firing.degrees[range.clone()],
                 &mut firing.derivatives[range.clone()],
             );
+            antecedent
+                .partition
+                .normalized_degrees_pruned(z, tolerance, degrees, derivatives);
             let before = firing.active_terms.len();
             if tolerance > 0.0 {
-                let mut best = range.start;
-                for t in range.clone() {
-                    if firing.degrees[t] > tolerance {
-                        firing.active_terms.push(t);
-                    }
-                    if firing.degrees[t] > firing.degrees[best] {
-                        best = t;
-                    }
-                }
-                if firing.active_terms.len() == before {
-                    firing.active_terms.push(best);
-                }
+                firing
+                    .active_terms
+                    .extend(range.filter(|&t| firing.degrees[t] != 0.0));
             } else {
                 firing.active_terms.extend(range);
             }
@@ -325,50 +322,128 @@ impl RuleBase {
         }
     }
 
-    /// Walks the grid of active terms (mixed radix, first antecedent slowest).
+    /// Expands the grid of active terms one antecedent at a time (first antecedent slowest),
+    /// carrying each rule's weight `ω_k = Π_e ω_{e,a_e}` and its derivatives
+    /// `∂ω_k/∂z_e = ω'_{e,a_e} Π_{e' ≠ e} ω_{e',a_e'}`. In place, within the buffers' capacity.
     fn enumerate_rules(&self, firing: &mut Firing) {
         let n_antecedents = self.antecedents.len();
-        firing.rules.clear();
-        firing.rule_terms.clear();
-        firing.weights.clear();
-        firing.counter.fill(0);
-        loop {
-            let mut rule = 0;
-            let mut weight = 1.0;
-            let mut start = 0;
-            for e in 0..n_antecedents {
-                let t = firing.active_terms[start + firing.counter[e]];
-                rule += (t - self.term_offsets[e]) * self.strides[e];
-                weight *= firing.degrees[t];
-                firing.rule_terms.push(t);
-                start += firing.active_counts[e];
-            }
-            firing.rules.push(rule);
-            firing.weights.push(weight);
-            let mut e = n_antecedents;
-            loop {
-                if e == 0 {
-                    return;
+        let Firing {
+            degrees,
+            derivatives,
+            active_terms,
+            active_counts,
+            rules,
+            weights,
+            weight_derivatives,
+            ..
+        } = firing;
+        rules.clear();
+        weights.clear();
+        weight_derivatives.clear();
+        rules.push(0);
+        weights.push(1.0);
+        weight_derivatives.resize(n_antecedents, 0.0);
+        let mut start = 0;
+        for (e, antecedent) in self.antecedents.iter().enumerate() {
+            let active = &active_terms[start..start + active_counts[e]];
+            start += active_counts[e];
+            let (n_old, n_active, n_terms, offset) = (
+                rules.len(),
+                active.len(),
+                antecedent.partition.n_terms(),
+                self.term_offsets[e],
+            );
+            rules.resize(n_old * n_active, 0);
+            weights.resize(n_old * n_active, 0.0);
+            weight_derivatives.resize(n_old * n_active * n_antecedents, 0.0);
+            for k in (0..n_old).rev() {
+                let (rule, weight) = (rules[k], weights[k]);
+                for (q, &t) in active.iter().enumerate().rev() {
+                    let dest = k * n_active + q;
+                    let (degree, derivative) = (degrees[t], derivatives[t]);
+                    rules[dest] = rule * n_terms + (t - offset);
+                    weights[dest] = weight * degree;
+                    for e2 in 0..e {
+                        weight_derivatives[dest * n_antecedents + e2] =
+                            weight_derivatives[k * n_antecedents + e2] * degree;
+                    }
+                    weight_derivatives[dest * n_antecedents + e] = weight * derivative;
                 }
-                e -= 1;
-                firing.counter[e] += 1;
-                if firing.counter[e] < firing.active_counts[e] {
-                    break;
-                }
-                firing.counter[e] = 0;
             }
         }
+    }
+
+    /// Output `y` and Jacobian `∂y/∂x` in one pass (see [`RuleBase::output`] and
+    /// [`RuleBase::jacobian`]); cheaper than calling both.
+    pub fn output_and_jacobian(&self, firing: &Firing, y: &mut [f64], jac: &mut [f64]) {
+        assert_eq!(y.len(), self.n_outputs, "output length");
+        self.jacobian_checked(jac);
+        if self.fast_path() {
+            self.accumulate(firing, y, Some((jac, JacobianParts::Full)));
+        } else {
+            self.jacobian_parts(firing, JacobianParts::Full, jac);
+            self.output(firing, y);
+        }
+    }
+
+    fn fast_path(&self) -> bool {
+        self.antecedents.len() <= FAST_PATH_LIMIT && self.regressors.len() <= FAST_PATH_LIMIT
+    }
+
+    fn jacobian_checked(&self, jac: &[f64]) {
+        assert_eq!(jac.len(), self.n_outputs * self.n_inputs, "jacobian length");
     }
 
     /// Output `y = Σ_i ω_i β_iᵀ [r; 1]` (length `m`) from the last `fire`.
     pub fn output(&self, firing: &Firing, y: &mut [f64]) {
         assert_eq!(y.len(), self.n_outputs, "output length");
-        y.fill(0.0);
+        self.accumulate(firing, y, None);
+    }
+
+    /// One pass over the active rules per output: the output and, if asked, the Jacobian
+    /// parts, summed in local accumulators and scattered into `jac` at the end.
+    fn accumulate(
+        &self,
+        firing: &Firing,
+        y: &mut [f64],
+        mut jac: Option<(&mut [f64], JacobianParts)>,
+    ) {
         let width = self.regressor_len();
-        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
-            for (o, y_o) in y.iter_mut().enumerate() {
+        let n_antecedents = self.antecedents.len();
+        let n_regressors = self.regressors.len();
+        if let Some((jac, _)) = jac.as_mut() {
+            jac.fill(0.0);
+        }
+        for (o, y_o) in y.iter_mut().enumerate() {
+            let mut value = 0.0;
+            let mut d_antecedent = [0.0; FAST_PATH_LIMIT];
+            let mut d_regressor = [0.0; FAST_PATH_LIMIT];
+            for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
                 let beta = &self.params[(rule * self.n_outputs + o) * width..][..width];
-                *y_o += weight * dot(beta, &firing.regressor);
+                let local = dot(beta, &firing.regressor);
+                value += weight * local;
+                if let Some((_, parts)) = jac {
+                    if parts == JacobianParts::Full {
+                        let d_weights =
+                            &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
+                        for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
+                            *acc += d_weight * local;
+                        }
+                    }
+                    for (acc, b) in d_regressor[..n_regressors].iter_mut().zip(beta) {
+                        *acc += weight * b;
+                    }
+                }
+            }
+            *y_o = value;
+            if let Some((jac, _)) = jac.as_mut() {
+                let row = &mut jac[o * self.n_inputs..][..self.n_inputs];
+                for (antecedent, d) in self.antecedents.iter().zip(&d_antecedent) {
+                    row[antecedent.input] += d;
+                }
+                for (regressor, d) in self.regressors.iter().zip(&d_regressor) {
+                    row[regressor.input] += d * regressor.scale;
+                }
             }
         }
     }
@@ -426,37 +501,42 @@ impl RuleBase {
     /// Jacobian `∂y/∂x` (row-major `m × n_inputs`), exact: the consequent slopes plus the
     /// derivative of the normalised degrees `ω_i` with respect to the antecedent inputs.
     pub fn jacobian(&self, firing: &Firing, jac: &mut [f64]) {
-        self.jacobian_parts(firing, JacobianParts::Full, jac);
+        self.jacobian_dispatch(firing, JacobianParts::Full, jac);
     }
 
     /// The consequent part of `∂y/∂x` alone, `Σ_i ω_i ∂(β_iᵀ[r; 1])/∂x`; it omits the
     /// derivative of the degrees of fulfilment and is exact only where they are constant.
     pub fn consequent_jacobian(&self, firing: &Firing, jac: &mut [f64]) {
-        self.jacobian_parts(firing, JacobianParts::ConsequentOnly, jac);
+        self.jacobian_dispatch(firing, JacobianParts::ConsequentOnly, jac);
+    }
+
+    fn jacobian_dispatch(&self, firing: &Firing, parts: JacobianParts, jac: &mut [f64]) {
+        self.jacobian_checked(jac);
+        if self.fast_path() && self.n_outputs <= FAST_PATH_LIMIT {
+            let mut y = [0.0; FAST_PATH_LIMIT];
+            self.accumulate(firing, &mut y[..self.n_outputs], Some((jac, parts)));
+        } else {
+            self.jacobian_parts(firing, parts, jac);
+        }
     }
 
     fn jacobian_parts(&self, firing: &Firing, parts: JacobianParts, jac: &mut [f64]) {
-        assert_eq!(jac.len(), self.n_outputs * self.n_inputs, "jacobian length");
         jac.fill(0.0);
         let width = self.regressor_len();
         let n_antecedents = self.antecedents.len();
         for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
-            let terms = &firing.rule_terms[k * n_antecedents..][..n_antecedents];
-            for o in 0..self.n_outputs {
-                let beta = &self.params[(rule * self.n_outputs + o) * width..][..width];
-                let row = &mut jac[o * self.n_inputs..][..self.n_inputs];
+            let d_weights = &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
+            let betas = &self.params[rule * self.n_outputs * width..][..self.n_outputs * width];
+            for (beta, row) in betas
+                .chunks_exact(width)
+                .zip(jac.chunks_exact_mut(self.n_inputs))
+            {
                 for (regressor, b) in self.regressors.iter().zip(beta) {
                     row[regressor.input] += weight * b * regressor.scale;
                 }
                 if parts == JacobianParts::Full {
                     let local = dot(beta, &firing.regressor);
-                    for (e, antecedent) in self.antecedents.iter().enumerate() {
-                        let mut d_weight = firing.derivatives[terms[e]];
-                        for (e2, &t2) in terms.iter().enumerate() {
-                            if e2 != e {
-                                d_weight *= firing.degrees[t2];
-                            }
-                        }
+                    for (antecedent, d_weight) in self.antecedents.iter().zip(d_weights) {
                         row[antecedent.input] += d_weight * local;
                     }
                 }

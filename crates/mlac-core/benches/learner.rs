@@ -1,3 +1,67 @@
-//! Criterion benches of the learner (filled in below).
+//! Criterion benches of the learner: one learning step and one greedy step with the paper's
+//! sizes (actor 9 terms, model 9 terms, 5 critics of 9 × 11 rules), on a fixed stand-in
+//! transition so that only the learner is timed. `mlac-core` knows no plant; the full
+//! closed-loop step (plant, PD, learner) is benched in `experiment-runner`.
 
-fn main() {}
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use mlac_core::{Learner, LearnerConfig};
+
+/// A learner moved away from its initial parameters by a few hundred steps.
+fn warmed_learner(config: LearnerConfig) -> Learner {
+    let mut learner = Learner::new(config, 42).expect("paper preset");
+    let reference = [1.2, 0.0];
+    for trial in 0..5 {
+        let mut state = [std::f64::consts::PI, 0.0];
+        let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
+        for k in 0..60 {
+            state = next_state(&state, compensation, k + trial);
+            compensation = learner
+                .step(&state, &reference, compensation.clamp(-10.0, 10.0))
+                .expect("finite");
+        }
+    }
+    learner
+}
+
+/// A deterministic transition that keeps the state in the arm's range.
+fn next_state(state: &[f64; 2], compensation: f64, k: usize) -> [f64; 2] {
+    let velocity =
+        0.9 * state[1] - 2.0 * (state[0] - 1.2) + 0.05 * compensation + 0.1 * (k as f64).sin();
+    [state[0] + 0.03 * velocity, velocity]
+}
+
+fn bench_learner(c: &mut Criterion) {
+    let config = LearnerConfig::paper();
+    let mut group = c.benchmark_group("learner_paper_critic5x9x11_actor9_model9");
+    let mut learner = warmed_learner(config);
+    let reference = [1.2, 0.0];
+    let mut state = [std::f64::consts::PI, 0.0];
+    let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
+    let mut k = 0usize;
+    group.bench_function("learning_step", |b| {
+        b.iter(|| {
+            k += 1;
+            if k % 60 == 0 {
+                state = [std::f64::consts::PI, 0.0];
+                compensation = learner.begin_trial(&state, &reference).expect("finite");
+            }
+            state = next_state(&state, compensation, k);
+            compensation = learner
+                .step(
+                    black_box(&state),
+                    &reference,
+                    compensation.clamp(-10.0, 10.0),
+                )
+                .expect("finite");
+        })
+    });
+    group.bench_function("greedy_step", |b| {
+        b.iter(|| black_box(learner.greedy(black_box(&[1.0, -0.5]))))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_learner);
+criterion_main!(benches);

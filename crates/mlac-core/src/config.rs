@@ -171,6 +171,11 @@ pub struct LearnerConfig {
     pub wrap_angle_error: bool,
     /// How `∇ₓV` is computed.
     pub value_gradient: ValueGradient,
+    /// Pruning of the critics' rule grids: per antecedent variable only the terms whose
+    /// normalised degree exceeds this tolerance are kept (0 keeps every rule, exactly). The
+    /// dropped rules weigh at most `(N_φ + N_φ̇) · tolerance` in total, which bounds the error of
+    /// each `W_j` and of its gradient's consequent part relative to their largest rule output.
+    pub pruning_tolerance: f64,
 }
 
 impl LearnerConfig {
@@ -227,6 +232,7 @@ impl LearnerConfig {
             actor_update_when_clipped: false,
             wrap_angle_error: true,
             value_gradient: ValueGradient::Full,
+            pruning_tolerance: 1e-10,
         }
     }
 
@@ -244,6 +250,7 @@ impl LearnerConfig {
                 ),
             ));
         }
+        in_range("pruning_tolerance", self.pruning_tolerance, 0.0, 0.01, true)?;
         positive("actor.learning_rate", self.actor.learning_rate)?;
         self.actor.phi.validate("actor.phi")?;
         positive("actor.output_bound", self.actor.output_bound)?;

@@ -52,6 +52,8 @@ struct Buffers {
     critic_next: Vec<Firing>,
     aggregation: Vec<f64>,
     aggregation_derivative: Vec<f64>,
+    next_values: Vec<f64>,
+    next_gradients: Vec<[f64; 2]>,
     centers: Vec<f64>,
     reference: Partition,
 }
@@ -149,6 +151,8 @@ impl Learner {
             critic_next: state.critics.iter().map(RuleBase::new_firing).collect(),
             aggregation: vec![0.0; state.critics.len()],
             aggregation_derivative: vec![0.0; state.critics.len()],
+            next_values: vec![0.0; state.critics.len()],
+            next_gradients: vec![[0.0; 2]; state.critics.len()],
             centers,
             reference,
         };
@@ -253,36 +257,26 @@ impl Learner {
         };
         let clipped = applied_compensation != commanded;
 
-        // Critics at x_{k+1} (parameters θ_k), and the aggregation weights ν_j(φ_r).
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let input = [
-                self.angle_error(next_state[ANGLE], self.buffers.centers[j]),
-                next_state[VELOCITY],
-            ];
-            critic.fire(&input, &mut self.buffers.critic_next[j]);
-        }
-        self.buffers.reference.normalized_degrees(
-            reference[ANGLE],
-            &mut self.buffers.aggregation,
-            &mut self.buffers.aggregation_derivative,
-        );
+        // Critics at x_{k+1} with parameters θ_k: values and gradients, and ν_j(φ_r).
+        self.evaluate_critics_next(next_state, reference);
 
         // Process model at (x_k, u_k), parameters θ_k.
         let model_inputs = [trial.state[ANGLE], trial.state[VELOCITY], model_input];
-        let mut prediction = [0.0; 2];
+        let (mut prediction, mut model_jacobian) = ([0.0; 2], [0.0; 6]);
         self.state
             .model
-            .evaluate(&model_inputs, &mut self.buffers.model, &mut prediction);
+            .fire(&model_inputs, &mut self.buffers.model);
+        self.state.model.output_and_jacobian(
+            &self.buffers.model,
+            &mut prediction,
+            &mut model_jacobian,
+        );
         finite("model prediction", prediction[0] + prediction[1], step)?;
 
         // Line 9: actor update, with the critic and the model before their own updates.
         let actor_gain = match config.algorithm {
             Algorithm::Mlac => {
-                let value_gradient = self.value_gradient();
-                let mut model_jacobian = [0.0; 6];
-                self.state
-                    .model
-                    .jacobian(&self.buffers.model, &mut model_jacobian);
+                let value_gradient = self.aggregated_value_gradient();
                 value_gradient[ANGLE] * model_jacobian[MODEL_INPUT]
                     + value_gradient[VELOCITY] * model_jacobian[3 + MODEL_INPUT]
             }
@@ -332,7 +326,7 @@ impl Learner {
                 critic,
                 trace,
                 &self.buffers.critic_now[j],
-                &self.buffers.critic_next[j],
+                self.buffers.next_values[j],
                 reward,
             );
             if !delta.is_finite() {
@@ -372,40 +366,20 @@ impl Learner {
 
     /// The aggregated value `V(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`.
     pub fn value(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> f64 {
-        self.buffers.reference.normalized_degrees(
-            reference[ANGLE],
-            &mut self.buffers.aggregation,
-            &mut self.buffers.aggregation_derivative,
-        );
-        let mut total = 0.0;
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let input = [
-                self.angle_error(state[ANGLE], self.buffers.centers[j]),
-                state[VELOCITY],
-            ];
-            let mut w = [0.0];
-            critic.evaluate(&input, &mut self.buffers.critic_next[j], &mut w);
-            total += self.buffers.aggregation[j] * w[0];
-        }
-        total
+        self.evaluate_critics_next(state, reference);
+        self.buffers
+            .aggregation
+            .iter()
+            .zip(&self.buffers.next_values)
+            .map(|(nu, w)| nu * w)
+            .sum()
     }
 
     /// `∇ₓV(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`, as the actor update uses it
     /// (exact, or consequent slopes only, as configured).
     pub fn value_gradient_at(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> [f64; 2] {
-        self.buffers.reference.normalized_degrees(
-            reference[ANGLE],
-            &mut self.buffers.aggregation,
-            &mut self.buffers.aggregation_derivative,
-        );
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let input = [
-                self.angle_error(state[ANGLE], self.buffers.centers[j]),
-                state[VELOCITY],
-            ];
-            critic.fire(&input, &mut self.buffers.critic_next[j]);
-        }
-        self.value_gradient()
+        self.evaluate_critics_next(state, reference);
+        self.aggregated_value_gradient()
     }
 
     /// The process model's prediction of `x_{k+1}` from `state` and model input `u` (V), and
@@ -427,20 +401,49 @@ impl Learner {
         )
     }
 
-    /// `∇ₓV(x_{k+1} - x_r, x_r) = Σ_j ν_j(φ_r) ∇W_j(x_{k+1} - c_j)` from the critics fired at
-    /// `x_{k+1}` (the wrap of `φ - c_j` has derivative 1 wherever it is differentiable).
-    fn value_gradient(&self) -> [f64; 2] {
-        let mut gradient = [0.0; 2];
-        let mut jac = [0.0; 2];
+    /// Fires every critic at `state` into the `critic_next` buffers and records its value and
+    /// gradient there (parameters as they are now), and the aggregation weights `ν_j(φ_r)`.
+    fn evaluate_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
+        let config = &self.state.config;
+        let buffers = &mut self.buffers;
+        buffers.reference.normalized_degrees(
+            reference[ANGLE],
+            &mut buffers.aggregation,
+            &mut buffers.aggregation_derivative,
+        );
         for (j, critic) in self.state.critics.iter().enumerate() {
-            match self.state.config.value_gradient {
-                ValueGradient::Full => critic.jacobian(&self.buffers.critic_next[j], &mut jac),
+            let input = [
+                angle_error(config.wrap_angle_error, state[ANGLE], buffers.centers[j]),
+                state[VELOCITY],
+            ];
+            let firing = &mut buffers.critic_next[j];
+            critic.fire_pruned(&input, config.pruning_tolerance, firing);
+            let mut value = [0.0];
+            match config.value_gradient {
+                ValueGradient::Full => {
+                    critic.output_and_jacobian(firing, &mut value, &mut buffers.next_gradients[j])
+                }
                 ValueGradient::ConsequentOnly => {
-                    critic.consequent_jacobian(&self.buffers.critic_next[j], &mut jac)
+                    critic.output(firing, &mut value);
+                    critic.consequent_jacobian(firing, &mut buffers.next_gradients[j]);
                 }
             }
-            gradient[ANGLE] += self.buffers.aggregation[j] * jac[0];
-            gradient[VELOCITY] += self.buffers.aggregation[j] * jac[1];
+            buffers.next_values[j] = value[0];
+        }
+    }
+
+    /// `∇ₓV(x - x_r, x_r) = Σ_j ν_j(φ_r) ∇W_j(x - c_j)` from [`Self::evaluate_critics_next`]
+    /// (the wrap of `φ - c_j` has derivative 1 wherever it is differentiable).
+    fn aggregated_value_gradient(&self) -> [f64; 2] {
+        let mut gradient = [0.0; 2];
+        for (nu, g) in self
+            .buffers
+            .aggregation
+            .iter()
+            .zip(&self.buffers.next_gradients)
+        {
+            gradient[ANGLE] += nu * g[0];
+            gradient[VELOCITY] += nu * g[1];
         }
         gradient
     }
@@ -449,10 +452,10 @@ impl Learner {
     fn aggregated_td_error(&self, next_state: &[f64; 2]) -> f64 {
         let config = &self.state.config;
         let mut delta = 0.0;
-        let (mut now, mut next) = ([0.0], [0.0]);
+        let mut now = [0.0];
         for (j, critic) in self.state.critics.iter().enumerate() {
             critic.output(&self.buffers.critic_now[j], &mut now);
-            critic.output(&self.buffers.critic_next[j], &mut next);
+            let next = [self.buffers.next_values[j]];
             let reward = paper_reward(angle_error(
                 config.wrap_angle_error,
                 next_state[ANGLE],
@@ -473,7 +476,11 @@ impl Learner {
                 self.angle_error(state[ANGLE], self.buffers.centers[j]),
                 state[VELOCITY],
             ];
-            critic.fire(&input, &mut self.buffers.critic_now[j]);
+            critic.fire_pruned(
+                &input,
+                self.state.config.pruning_tolerance,
+                &mut self.buffers.critic_now[j],
+            );
         }
     }
 

@@ -19,44 +19,46 @@ pub struct TdLambda {
 }
 
 impl TdLambda {
-    /// One update on the transition `x_k → x_{k+1}` with reward `r_{k+1}`, given the critic
-    /// fired at both states. Returns the TD error `δ_k = r_{k+1} + γ W(x_{k+1}) - W(x_k)`
-    /// (eq. (4)), computed with the parameters before the update. `trace` has the critic's
-    /// feature length.
+    /// One update on the transition `x_k → x_{k+1}` with reward `r_{k+1}`: `now` is the critic
+    /// fired at `x_k`, `value_next` is `W(x_{k+1})` with the current parameters. Returns the TD
+    /// error `δ_k = r_{k+1} + γ W(x_{k+1}) - W(x_k)` (eq. (4)), computed with the parameters
+    /// before the update. The critic has one output, so its features are `∇θW` and `trace` has
+    /// its parameters' length.
     pub fn update(
         &self,
         critic: &mut RuleBase,
         trace: &mut [f64],
         now: &Firing,
-        next: &Firing,
+        value_next: f64,
         reward: f64,
     ) -> f64 {
-        let mut value = [0.0];
-        critic.output(now, &mut value);
-        let value_now = value[0];
-        critic.output(next, &mut value);
-        let delta = reward + self.discount * value[0] - value_now;
+        debug_assert_eq!(critic.n_outputs(), 1);
+        debug_assert_eq!(trace.len(), critic.n_params());
+        let mut value_now = [0.0];
+        critic.output(now, &mut value_now);
+        let delta = reward + self.discount * value_next - value_now[0];
         let decay = self.trace_decay * self.discount;
         let step = self.learning_rate * delta;
         match self.order {
             TraceOrder::Accumulating => {
-                trace.iter_mut().for_each(|z| *z *= decay);
+                // ζ_k = λγ ζ_{k-1} + ∇θW(x_k) and θ += α δ ζ_k, as one dense pass over
+                // λγ ζ_{k-1} and two sparse passes over the rules active at x_k.
+                for (theta, z) in critic.params_mut().iter_mut().zip(trace.iter_mut()) {
+                    *z *= decay;
+                    *theta += step * *z;
+                }
                 critic.add_features(now, 1.0, trace);
-                add_scaled(critic.params_mut(), step, trace);
+                critic.update_params(now, &[1.0], step);
             }
             TraceOrder::Literal => {
-                add_scaled(critic.params_mut(), step, trace);
-                trace.iter_mut().for_each(|z| *z *= decay);
+                for (theta, z) in critic.params_mut().iter_mut().zip(trace.iter_mut()) {
+                    *theta += step * *z;
+                    *z *= decay;
+                }
                 critic.add_features(now, 1.0, trace);
             }
         }
         delta
-    }
-}
-
-fn add_scaled(target: &mut [f64], scale: f64, source: &[f64]) {
-    for (t, s) in target.iter_mut().zip(source) {
-        *t += scale * s;
     }
 }
 
@@ -97,7 +99,9 @@ mod tests {
             let s_next = (s + 1) % n;
             critic.fire(&[s_next as f64], &mut next);
             let reward = if s_next == 0 { 1.0 } else { 0.0 };
-            td.update(&mut critic, &mut trace, &now, &next, reward);
+            let mut value_next = [0.0];
+            critic.output(&next, &mut value_next);
+            td.update(&mut critic, &mut trace, &now, value_next[0], reward);
             std::mem::swap(&mut now, &mut next);
             s = s_next;
         }
