@@ -24,8 +24,16 @@ fn away_from_wrap(phi: f64, centers: &[f64]) -> bool {
         .all(|c| wrap(phi - c).abs() < std::f64::consts::PI - 1e-3)
 }
 
+/// The paper preset without pruning: these properties check the exact gradients.
+fn exact_paper() -> LearnerConfig {
+    LearnerConfig {
+        pruning_tolerance: 0.0,
+        ..LearnerConfig::paper()
+    }
+}
+
 fn config(raw_critic: bool) -> LearnerConfig {
-    let mut config = LearnerConfig::paper();
+    let mut config = exact_paper();
     if raw_critic {
         config.critic.regressor = RegressorScaling::Raw;
         config.critic.learning_rate = 0.002;
@@ -59,7 +67,7 @@ proptest! {
     /// `∂f̂/∂u` of the process model against central differences of its prediction.
     #[test]
     fn grad_model_input_derivative(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, u in -12.0f64..12.0, scaled in any::<bool>()) {
-        let mut config = LearnerConfig::paper();
+        let mut config = exact_paper();
         if scaled {
             config.model.regressor = RegressorScaling::Domain;
         }
@@ -79,7 +87,7 @@ proptest! {
     /// actor output in its parameters and the other factors from the learner before the step.
     #[test]
     fn grad_actor_update_matches_chain_rule(seed in 0u64..1000, phi in -3.0f64..3.5, phi_dot in -10.0f64..10.0, reference in 0.2f64..3.0) {
-        let mut learner = trained_learner(LearnerConfig::paper(), seed, 2, 15);
+        let mut learner = trained_learner(exact_paper(), seed, 2, 15);
         let r = [reference, 0.0];
         let state = [phi, phi_dot];
         let compensation = learner.begin_trial(&state, &r).unwrap();
@@ -113,7 +121,7 @@ proptest! {
     /// and `δ_j = ρ(φ_1 - c_j) + γ W_j(x_1) - W_j(x_0)` from the critic before the step.
     #[test]
     fn grad_critic_td_update(seed in 0u64..1000, phi in -3.0f64..3.5, phi_dot in -10.0f64..10.0, reference in 0.2f64..3.0) {
-        let mut learner = trained_learner(LearnerConfig::paper(), seed, 2, 15);
+        let mut learner = trained_learner(exact_paper(), seed, 2, 15);
         let r = [reference, 0.0];
         let state = [phi, phi_dot];
         let compensation = learner.begin_trial(&state, &r).unwrap();
@@ -147,7 +155,7 @@ proptest! {
 fn consequent_only_gradient_differs_from_the_exact_one() {
     // The slope-only shortcut drops the membership derivative; on a trained critic it is a
     // different vector (this is what the option measures, not a gradient check).
-    let mut config = LearnerConfig::paper();
+    let mut config = exact_paper();
     let mut exact = trained_learner(config, 3, 3, 20);
     config.value_gradient = ValueGradient::ConsequentOnly;
     let mut shortcut = trained_learner(config, 3, 3, 20);
@@ -157,4 +165,38 @@ fn consequent_only_gradient_differs_from_the_exact_one() {
         shortcut.value_gradient_at(&s, &r),
     );
     assert!((a[0] - b[0]).abs() > 1e-6, "{a:?} vs {b:?}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(24),
+        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
+
+    /// The paper preset prunes the critics' grids at `pruning_tolerance`; the aggregated value
+    /// stays within the documented bound `2ε/(1-ε) · max |β_iᵀ[r; 1]|`, `ε = (N_φ + N_φ̇) · tol`,
+    /// of the exact one (same parameters, loaded with pruning off).
+    #[test]
+    fn pruned_value_is_within_its_bound(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, reference in 0.0f64..std::f64::consts::PI) {
+        let mut pruned = trained_learner(LearnerConfig::paper(), seed, 2, 20);
+        let mut value = serde_json::to_value(&pruned).unwrap();
+        value["config"]["pruning_tolerance"] = serde_json::json!(0.0);
+        let mut exact: mlac_core::Learner = serde_json::from_value(value).unwrap();
+        let config = pruned.config().critic;
+        let epsilon = (config.phi.n_terms + config.phi_dot.n_terms) as f64 * pruned.config().pruning_tolerance;
+        let r = [reference, 0.0];
+        let (a, b) = (pruned.value(&[phi, phi_dot], &r), exact.value(&[phi, phi_dot], &r));
+        let centers = pruned.critic_references().to_vec();
+        let mut largest: f64 = 0.0;
+        for (critic, c) in pruned.critics().iter().zip(&centers) {
+            let e = if pruned.config().wrap_angle_error { wrap(phi - c) } else { phi - c };
+            let regressor = [e / config.phi.half_range(), phi_dot / config.phi_dot.half_range(), 1.0];
+            for beta in critic.params().chunks(3) {
+                largest = largest.max(beta.iter().zip(&regressor).map(|(b, x)| b * x).sum::<f64>().abs());
+            }
+        }
+        let bound = 2.0 * epsilon / (1.0 - epsilon) * largest;
+        prop_assert!((a - b).abs() <= bound + 1e-15 * largest, "pruned {a}, exact {b}, bound {bound}");
+    }
 }
