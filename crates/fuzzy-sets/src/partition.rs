@@ -13,9 +13,12 @@ use crate::{FuzzyError, Membership};
 ///
 /// **Far outside the terms.** Every raw Gaussian underflows to 0 a few dozen widths away from
 /// its centre, and `0 / 0` would follow. A partition of Gaussians therefore normalises in the
-/// log domain (a softmax of `-(z - c_a)² / (2 s2_a)`), which is exact where the plain formula is
-/// representable and, far outside, gives the term with the nearest centre degree 1: the rule
-/// base extends its edge rules as constants in the antecedent. A partition with piecewise-linear
+/// log domain (a softmax of `-(z - c_a)² / (2 s2_a)`, formed from differences of log-degrees
+/// that keep the centres apart even where `z - c_a` rounds alike for all of them), which is
+/// exact where the plain formula is representable and, far outside, gives degree 1 to the
+/// outermost term in the direction of `z` — with equal widths the nearest centre; with different
+/// widths the nearest of the widest terms, which is what the formula tends to. The rule base
+/// extends its edge rules as constants in the antecedent. A partition with piecewise-linear
 /// terms, where every degree is exactly 0 outside the supports, gives degree 1 to the term whose
 /// core is nearest and derivative 0. Either way output and gradients stay finite.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -139,8 +142,9 @@ impl Partition {
         debug_assert_eq!(degrees.len(), self.terms.len());
         debug_assert_eq!(derivatives.len(), self.terms.len());
         if self.all_gaussian {
+            // At most 0, the shifted log-degree of the largest term, which is always kept.
             let log_cutoff = if tolerance > 0.0 {
-                tolerance.ln()
+                tolerance.ln().min(0.0)
             } else {
                 f64::NEG_INFINITY
             };
@@ -161,6 +165,12 @@ impl Partition {
 
     /// Softmax of the log-degrees `l_a = -(z - c_a)² / (2 s2_a)`;
     /// `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)` with `g_a = dl_a/dz = -(z - c_a) / s2_a`.
+    ///
+    /// The softmax only needs the differences `l_a - l_r` to a reference term `r`, computed as
+    /// `-(c_r - c_a)(d_a + d_r) / (2 s2_a) + d_r² (1/s2_r - 1/s2_a) / 2` with `d = z - c`: far
+    /// out, `z - c_a` rounds to the same value for every centre and the `l_a` themselves would
+    /// tie all terms, while `c_r - c_a` keeps the centres apart. The reference is the nearest of
+    /// the widest terms, the one that dominates far out.
     fn normalized_gaussian(
         &self,
         z: f64,
@@ -168,32 +178,33 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
+        if !z.is_finite() {
+            degrees.fill(f64::NAN);
+            derivatives.fill(f64::NAN);
+            return;
+        }
+        let reference = self.reference_term(z);
+        let (reference_center, reference_width) = gaussian_parts(&self.terms[reference]);
+        let reference_distance = z - reference_center;
         let mut max_log = f64::NEG_INFINITY;
         for ((log, slope), term) in degrees
             .iter_mut()
             .zip(derivatives.iter_mut())
             .zip(&self.terms)
         {
-            let Membership::Gaussian { center, width } = *term else {
-                unreachable!("checked at construction")
-            };
+            let (center, width) = gaussian_parts(term);
             let d = z - center;
-            *log = -d * d / (2.0 * width);
+            *log = -(reference_center - center) * (0.5 * d + 0.5 * reference_distance) / width;
+            if width != reference_width {
+                *log += 0.5
+                    * reference_distance
+                    * reference_distance
+                    * (1.0 / reference_width - 1.0 / width);
+            }
             *slope = -d / width;
+            // A NaN (from products overflowing far out) loses against any number here and
+            // makes the sum NaN below.
             max_log = max_log.max(*log);
-        }
-        if max_log.is_nan() || !z.is_finite() {
-            degrees.fill(f64::NAN);
-            derivatives.fill(f64::NAN);
-            return;
-        }
-        if max_log == f64::NEG_INFINITY {
-            // Squared distances overflowed for every term: the nearest centre takes all.
-            let nearest = self.nearest_term(z);
-            degrees.fill(0.0);
-            derivatives.fill(0.0);
-            degrees[nearest] = 1.0;
-            return;
         }
         let mut sum = 0.0;
         for log in degrees.iter_mut() {
@@ -206,6 +217,13 @@ impl Partition {
             };
             sum += *log;
         }
+        if !(max_log.is_finite() && sum.is_finite()) {
+            // The differences overflowed: the reference, which dominates there, takes all.
+            degrees.fill(0.0);
+            derivatives.fill(0.0);
+            degrees[reference] = 1.0;
+            return;
+        }
         let inv = 1.0 / sum;
         let mut mean_slope = 0.0;
         for (w, slope) in degrees.iter_mut().zip(derivatives.iter()) {
@@ -217,25 +235,45 @@ impl Partition {
         }
     }
 
+    /// For a partition of Gaussians: the nearest to `z` of the terms with the largest width.
+    fn reference_term(&self, z: f64) -> usize {
+        let widest = self
+            .terms
+            .iter()
+            .map(|t| gaussian_parts(t).1)
+            .fold(0.0, f64::max);
+        self.nearest_term_where(z, |t| gaussian_parts(t).1 == widest)
+    }
+
     /// The term whose core is nearest to `z`; ties (which rounding makes common very far
     /// out) go to the term whose core lies furthest in the direction of `z`.
     fn nearest_term(&self, z: f64) -> usize {
-        let mut best = 0;
-        for (a, term) in self.terms.iter().enumerate().skip(1) {
-            let (d_best, d_new) = (
-                self.terms[best].distance_to_core(z),
-                term.distance_to_core(z),
-            );
+        self.nearest_term_where(z, |_| true)
+    }
+
+    /// [`Partition::nearest_term`] among the terms that satisfy `eligible` (at least one does).
+    fn nearest_term_where(&self, z: f64, eligible: impl Fn(&Membership) -> bool) -> usize {
+        let mut best: Option<usize> = None;
+        for (a, term) in self.terms.iter().enumerate() {
+            if !eligible(term) {
+                continue;
+            }
+            let Some(b) = best else {
+                best = Some(a);
+                continue;
+            };
+            let (d_best, d_new) = (self.terms[b].distance_to_core(z), term.distance_to_core(z));
             let further = if z >= 0.0 {
-                term.core_midpoint() > self.terms[best].core_midpoint()
+                term.core_midpoint() > self.terms[b].core_midpoint()
             } else {
-                term.core_midpoint() < self.terms[best].core_midpoint()
+                term.core_midpoint() < self.terms[b].core_midpoint()
             };
             if d_new < d_best || (d_new == d_best && further) {
-                best = a;
+                best = Some(a);
             }
         }
-        best
+        debug_assert!(best.is_some(), "no eligible term");
+        best.unwrap_or(0)
     }
 
     fn normalized_general(&self, z: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
@@ -268,6 +306,14 @@ impl Partition {
             derivatives.fill(0.0);
             degrees[nearest] = 1.0;
         }
+    }
+}
+
+/// Centre and width of a Gaussian term (called on all-Gaussian partitions only).
+fn gaussian_parts(term: &Membership) -> (f64, f64) {
+    match *term {
+        Membership::Gaussian { center, width } => (center, width),
+        _ => unreachable!("checked at construction"),
     }
 }
 
@@ -370,6 +416,46 @@ mod tests {
         t.normalized_degrees(7.0, &mut w, &mut d);
         assert_eq!(w, [0.0, 0.0, 1.0]);
         assert_eq!(d, [0.0; 3]);
+    }
+
+    #[test]
+    fn far_outside_the_centres_stay_apart() {
+        // From |z| ≈ 1e16 on, z - c rounds to the same value for every centre here; the
+        // degrees must still pick the edge term, not split evenly.
+        let p = Partition::gaussian_equidistant(-1.0, 1.0, 5, 0.01).unwrap();
+        let (mut w, mut d) = ([0.0; 5], [0.0; 5]);
+        for z in [1e16, 1e17, 1e100, 1e153, -1e17, -1e200] {
+            p.normalized_degrees(z, &mut w, &mut d);
+            let edge = if z < 0.0 { 0 } else { 4 };
+            assert_eq!(w[edge], 1.0, "z = {z:e}: {w:?}");
+            assert_eq!(d, [0.0; 5], "z = {z:e}");
+        }
+        // Different widths: far out the widest term dominates (as the formula says), and among
+        // equally wide ones the nearest.
+        let mixed = Partition::new(vec![
+            Membership::gaussian(-1.0, 1.0).unwrap(),
+            Membership::gaussian(0.0, 4.0).unwrap(),
+            Membership::gaussian(0.5, 4.0).unwrap(),
+            Membership::gaussian(1.0, 1.0).unwrap(),
+        ])
+        .unwrap();
+        let (mut w, mut d) = ([0.0; 4], [0.0; 4]);
+        for (z, winner) in [(1e3, 2), (1e17, 2), (1e300, 2), (-1e17, 1), (-1e300, 1)] {
+            mixed.normalized_degrees(z, &mut w, &mut d);
+            assert_eq!(w[winner], 1.0, "z = {z:e}: {w:?}");
+            assert!(d.iter().all(|v| v.is_finite() && v.abs() < 1e-12), "{d:?}");
+        }
+    }
+
+    #[test]
+    fn pruning_keeps_the_largest_term_at_any_tolerance() {
+        let p = Partition::gaussian_equidistant(0.0, 4.0, 5, 0.5).unwrap();
+        let (mut w, mut d) = ([0.0; 5], [0.0; 5]);
+        for tolerance in [0.6, 1.0, 2.0, f64::INFINITY] {
+            p.normalized_degrees_pruned(1.2, tolerance, &mut w, &mut d);
+            assert_eq!(w, [0.0, 1.0, 0.0, 0.0, 0.0], "tolerance {tolerance}");
+            assert_eq!(d, [0.0; 5], "tolerance {tolerance}");
+        }
     }
 
     #[test]

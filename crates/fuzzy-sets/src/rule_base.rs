@@ -132,15 +132,15 @@ impl RuleBase {
     /// A rule base over `n_inputs` inputs with all parameters zero.
     ///
     /// Errors: no antecedent or no output, an antecedent or regressor index `≥ n_inputs`, one
-    /// input in two antecedents, a non-finite regressor scale, more than [`MAX_RULES`] rules.
+    /// input in two antecedents, a non-finite regressor scale, more than [`MAX_RULES`] rules, a
+    /// number of parameters that overflows `usize`.
     pub fn new(
         n_inputs: usize,
         antecedents: Vec<Antecedent>,
         consequent: Consequent,
         n_outputs: usize,
     ) -> Result<Self, FuzzyError> {
-        let n_rules = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
-        let n_params = n_rules * n_outputs * regressor_len(&consequent);
+        let (_, n_params) = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
         Self::from_data(RuleBaseData {
             n_inputs,
             antecedents,
@@ -158,8 +158,7 @@ impl RuleBase {
             n_outputs,
             params,
         } = data;
-        let n_rules = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
-        let n_params = n_rules * n_outputs * regressor_len(&consequent);
+        let (n_rules, n_params) = check_structure(n_inputs, &antecedents, &consequent, n_outputs)?;
         if params.len() != n_params {
             return Err(FuzzyError::DimensionMismatch {
                 what: "number of parameters",
@@ -610,12 +609,13 @@ fn regressor_len(consequent: &Consequent) -> usize {
     }
 }
 
+/// The numbers of rules and of parameters of a valid structure, or what is wrong with it.
 fn check_structure(
     n_inputs: usize,
     antecedents: &[Antecedent],
     consequent: &Consequent,
     n_outputs: usize,
-) -> Result<usize, FuzzyError> {
+) -> Result<(usize, usize), FuzzyError> {
     if n_outputs == 0 {
         return Err(FuzzyError::BadStructure(
             "a rule base needs at least 1 output",
@@ -662,7 +662,15 @@ fn check_structure(
             }
         }
     }
-    Ok(n_rules)
+    // Checked: a deserialised `n_outputs` can be anything, and a wrapped product could even
+    // match a short parameter list.
+    let n_params = n_rules
+        .checked_mul(n_outputs)
+        .and_then(|n| n.checked_mul(regressor_len(consequent)))
+        .ok_or(FuzzyError::BadStructure(
+            "the number of parameters overflows usize",
+        ))?;
+    Ok((n_rules, n_params))
 }
 
 impl TryFrom<RuleBaseData> for RuleBase {
