@@ -103,8 +103,12 @@ pub struct StepResponseSummary {
     pub reference: f64,
     /// `pd`, `pid`, `pd_ff` or `mlac`.
     pub controller: String,
-    /// Steady-state error phi_r - phi at the end, in rad.
+    /// Steady-state error phi_r - final value, in rad (final value: the mean of the last 10 %
+    /// of the samples).
     pub steady_state_error: Option<f64>,
+    /// Absolute steady-state error in rad (for `mlac`: the mean of the absolute values, so
+    /// that errors of opposite sign do not cancel).
+    pub mean_abs_steady_state_error: Option<f64>,
     /// Rise time (10-90 %) in s.
     pub rise_time: Option<f64>,
     /// Settling time (2 % band) in s.
@@ -261,6 +265,7 @@ fn step_summary(
         reference,
         controller: controller.to_owned(),
         steady_state_error: average(|m| m.steady_state_error),
+        mean_abs_steady_state_error: average(|m| m.steady_state_error.abs()),
         rise_time: average(|m| m.rise_time),
         settling_time: average(|m| m.settling_time),
         overshoot_percent: average(|m| m.overshoot_percent),
@@ -627,17 +632,15 @@ fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
                 .step_responses
                 .iter()
                 .find(|step| step.reference == reference && step.controller == controller)
-                .and_then(|step| step.steady_state_error)
+                .and_then(|step| step.mean_abs_steady_state_error)
         };
         let (pd, mlac) = (error_of("pd"), error_of("mlac"));
         match (pd, mlac) {
             (Some(pd), Some(mlac)) => {
-                steady_held &= mlac.abs() <= STEADY_STATE_FRACTION * pd.abs();
+                steady_held &= mlac <= STEADY_STATE_FRACTION * pd;
                 parts.push(format!(
-                    "phi_r = {reference:.3}: PD {:.4} rad, MLAC {:.4} rad ({:.0} % of PD)",
-                    pd.abs(),
-                    mlac.abs(),
-                    100.0 * mlac.abs() / pd.abs()
+                    "phi_r = {reference:.3}: PD {pd:.4} rad, MLAC {mlac:.4} rad ({:.0} % of PD)",
+                    100.0 * mlac / pd
                 ));
             }
             _ => {
@@ -660,5 +663,12 @@ fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
             100.0 * STEADY_STATE_FRACTION
         ),
     };
-    vec![monotonic_claim, never_below, convergence, steady_state]
+    let mut claims = vec![monotonic_claim, never_below, convergence, steady_state];
+    if none_finished {
+        for claim in &mut claims {
+            claim.held = false;
+            claim.evidence = "not assessable: every experiment diverged".to_owned();
+        }
+    }
+    claims
 }

@@ -233,6 +233,38 @@ pub fn trial_reward(
     Ok(reward)
 }
 
+/// One line of the baseline table (`mlac baselines`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaselineRow {
+    /// Reference angle in rad.
+    pub reference: f64,
+    /// `pd`, `pid` or `pd_ff`.
+    pub controller: String,
+    /// Cumulative reward of one trial from the initial state.
+    pub trial_reward: f64,
+    /// Steady-state error phi_r - phi (rad) of the step response of the configured duration
+    /// (final value: the mean of its last 10 % of samples); null if undefined.
+    pub steady_state_error: Option<f64>,
+}
+
+/// The trial reward and steady-state error of the three baselines at every greedy reference.
+pub fn baselines(setup: &Setup) -> Result<Vec<BaselineRow>, RunnerError> {
+    let mut rows = Vec::new();
+    for &reference in &setup.config().experiment.greedy_references {
+        for kind in ControllerKind::BASELINES {
+            let trajectory = simulate(setup, kind, None, reference, setup.step_samples())?;
+            let steady_state_error = trajectory.metrics()?.steady_state_error;
+            rows.push(BaselineRow {
+                reference,
+                controller: kind.name().to_owned(),
+                trial_reward: trial_reward(setup, kind, None, reference)?,
+                steady_state_error: steady_state_error.is_finite().then_some(steady_state_error),
+            });
+        }
+    }
+    Ok(rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -256,6 +288,25 @@ mod tests {
             assert_eq!(reward, trajectory.cumulative_reward(setup.trial_samples()));
             assert!(reward > 0.0 && reward <= 60.0, "{kind:?}: {reward}");
         }
+    }
+
+    #[test]
+    fn baselines_cover_every_reference_and_feed_forward_removes_the_error() {
+        let setup = Setup::new(ExperimentConfig::paper()).unwrap();
+        let rows = baselines(&setup).unwrap();
+        assert_eq!(
+            rows.len(),
+            3 * setup.config().experiment.greedy_references.len()
+        );
+        for row in rows.iter().filter(|row| row.controller == "pd_ff") {
+            assert!(row.steady_state_error.unwrap().abs() < 1e-6, "{row:?}");
+        }
+        // Gravity leaves the PD short of mid-range references by tenths of a rad.
+        let pd_mid = rows
+            .iter()
+            .find(|row| row.controller == "pd" && row.reference == 1.5)
+            .unwrap();
+        assert!(pd_mid.steady_state_error.unwrap().abs() > 0.2, "{pd_mid:?}");
     }
 
     #[test]

@@ -43,7 +43,9 @@ pub use analysis::{
     StepResponseSummary, Summary, WindowSummary, analyse,
 };
 pub use bench::{BenchReport, run_bench};
-pub use closed_loop::{ControllerKind, Trajectory, sample_reward, simulate, trial_reward};
+pub use closed_loop::{
+    BaselineRow, ControllerKind, Trajectory, baselines, sample_reward, simulate, trial_reward,
+};
 pub use config::{
     ConfigFormat, ExperimentConfig, ExperimentSettings, Interval, NominalConfig, PlantConfig,
 };

@@ -122,6 +122,16 @@ fn has_band(points: &[MeanInterval]) -> bool {
     !points.is_empty() && points.iter().all(|p| p.half_width.is_finite())
 }
 
+/// A dashed legend sample at `(x, y)`: three short dashes.
+macro_rules! dashed_sample {
+    ($x:expr, $y:expr, $style:expr) => {
+        EmptyElement::at(($x, $y))
+            + PathElement::new(vec![(0, 0), (4, 0)], $style)
+            + PathElement::new(vec![(8, 0), (12, 0)], $style)
+            + PathElement::new(vec![(16, 0), (20, 0)], $style)
+    };
+}
+
 struct Fig4<'a> {
     analysis: &'a Analysis,
     trial_samples: usize,
@@ -152,9 +162,11 @@ impl Figure for Fig4<'_> {
             .configure_mesh()
             .x_desc("trial")
             .y_desc("cumulative reward per trial")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
             .label_style(font(15))
             .axis_desc_style(font(17))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(TRANSPARENT)
             .draw()
             .map_err(text_error)?;
 
@@ -205,7 +217,7 @@ impl Figure for Fig4<'_> {
             .map(|(idx, p)| (trial_x(idx), p.mean))
             .collect();
         chart
-            .draw_series(LineSeries::new(mlac_points, BLACK.stroke_width(2)))
+            .draw_series(LineSeries::new(mlac_points, BLACK.stroke_width(1)))
             .map_err(text_error)?
             .label("PD + MLAC (learning, with exploration)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
@@ -370,7 +382,7 @@ impl Fig5<'_> {
             .y_desc("phi [rad]")
             .label_style(font(14))
             .axis_desc_style(font(15))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(TRANSPARENT)
             .draw()
             .map_err(text_error)?;
         chart
@@ -382,7 +394,7 @@ impl Fig5<'_> {
             ))
             .map_err(text_error)?
             .label("reference")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 3, y)], BLACK.stroke_width(1)));
+            .legend(|(x, y)| dashed_sample!(x, y, BLACK.stroke_width(1)));
         for trajectory in &learned {
             chart
                 .draw_series(LineSeries::new(
@@ -491,7 +503,7 @@ impl Figure for ActorFigure<'_> {
             .y_desc("compensation [V]")
             .label_style(font(15))
             .axis_desc_style(font(17))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(TRANSPARENT)
             .draw()
             .map_err(text_error)?;
         let zip = |values: &[f64]| -> Vec<(f64, f64)> {

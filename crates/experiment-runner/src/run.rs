@@ -63,11 +63,29 @@ fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
         setup.config().to_json()?.as_bytes(),
     )
     .map_err(|error| output_error(out, error))?;
+    remove_stale_temporaries(out)?;
+    remove_stale_temporaries(&out.join("experiments"))?;
     // A summary from an earlier run must not make an unfinished one look complete.
     match fs::remove_file(out.join("summary.json")) {
         Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(output_error(out, error)),
         _ => Ok(()),
     }
+}
+
+/// Removes the temporary files (`.NAME.tmp[.EXT]`) an interrupted run may have left in `dir`.
+fn remove_stale_temporaries(dir: &Path) -> Result<(), RunnerError> {
+    let entries = fs::read_dir(dir).map_err(|error| output_error(dir, error))?;
+    for entry in entries {
+        let path = entry.map_err(|error| output_error(dir, error))?.path();
+        let stale = path
+            .file_name()
+            .and_then(|name| name.to_str())
+            .is_some_and(|name| name.starts_with('.') && name.contains(".tmp"));
+        if stale && path.is_file() {
+            fs::remove_file(&path).map_err(|error| output_error(&path, error))?;
+        }
+    }
+    Ok(())
 }
 
 /// Removes experiment files (`NNN.json`) left by an earlier run.
@@ -224,6 +242,7 @@ pub fn train(
 ) -> Result<Vec<ExperimentRecord>, RunnerError> {
     let models = options.out.join("models");
     fs::create_dir_all(&models).map_err(|error| output_error(&models, error))?;
+    remove_stale_temporaries(&models)?;
     let save_model = |out: &Path, outcome: &ExperimentOutcome| {
         if outcome.record.diverged() {
             return Ok(());

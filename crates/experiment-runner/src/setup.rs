@@ -208,6 +208,12 @@ impl Setup {
         self.step_samples
     }
 
+    /// Number of samples of a simulation lasting `duration` s: `round(duration / Ts)`, at
+    /// least 1; the error names the `duration` option.
+    pub fn samples_for(&self, duration: f64) -> Result<usize, RunnerError> {
+        check::samples("duration", duration, self.config.plant.sample_period, 1)
+    }
+
     /// A fresh PD of the control scheme.
     pub fn pd(&self) -> Pd {
         self.pd

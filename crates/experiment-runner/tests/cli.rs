@@ -1,0 +1,624 @@
+//! The `mlac` binary: help, bad input with exit status 2 and a named error, simulate, train,
+//! baselines, and a run killed half way then resumed to byte-identical outputs.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{assert_same_outputs, fresh_dir, mlac, small_config, write_config};
+use experiment_runner::{
+    ControllerKind, ExperimentConfig, Setup, experiment_path, load_model, sample_reward, simulate,
+};
+
+fn stderr(output: &std::process::Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for command in [
+        &[][..],
+        &["reproduce"],
+        &["train"],
+        &["simulate"],
+        &["config"],
+        &["baselines"],
+        &["bench"],
+    ] {
+        let mut args = command.to_vec();
+        args.push("--help");
+        let output = mlac(&args);
+        assert!(output.status.success(), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&output.stdout).contains("Usage: mlac"),
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn config_preset_prints_the_paper_configuration() {
+    let output = mlac(&["config", "--preset", "paper"]);
+    assert!(output.status.success());
+    let config: ExperimentConfig = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(config, ExperimentConfig::paper());
+    let output = mlac(&["config", "--preset", "paper", "--format", "toml"]);
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert_eq!(
+        toml::from_str::<ExperimentConfig>(&text).unwrap(),
+        ExperimentConfig::paper()
+    );
+}
+
+/// A bad input: how to make it, and what the error must say.
+struct BadInput {
+    name: &'static str,
+    /// File name of the config (its extension picks the format) and its content; `None`
+    /// writes no file.
+    file: Option<(&'static str, Vec<u8>)>,
+    /// Extra arguments after `reproduce --config FILE --out DIR` (or instead of it, for
+    /// non-`reproduce` commands, see `command`).
+    extra: Vec<String>,
+    /// Replaces the whole command line when set.
+    command: Option<Vec<String>>,
+    expected: &'static str,
+}
+
+fn json_with(edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
+    let mut value = serde_json::to_value(small_config(1, 2)).unwrap();
+    edit(&mut value);
+    serde_json::to_vec_pretty(&value).unwrap()
+}
+
+fn bad(
+    name: &'static str,
+    file: &'static str,
+    content: Vec<u8>,
+    expected: &'static str,
+) -> BadInput {
+    BadInput {
+        name,
+        file: Some((file, content)),
+        extra: Vec::new(),
+        command: None,
+        expected,
+    }
+}
+
+#[test]
+fn bad_inputs_give_named_errors_and_status_2() {
+    let dir = fresh_dir("cli-bad-inputs");
+    let valid = json_with(|_| {});
+    let valid_toml = small_config(1, 2).to_toml().unwrap();
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let model_garbage = dir.join("garbage-model.json");
+    std::fs::write(&model_garbage, "{\"weights\": [1, 2]}").unwrap();
+    let empty_model = dir.join("empty-model.json");
+    std::fs::write(&empty_model, "").unwrap();
+    let s = |text: &str| text.to_owned();
+
+    let cases = vec![
+        BadInput {
+            name: "missing file",
+            file: None,
+            extra: Vec::new(),
+            command: None,
+            expected: "No such file",
+        },
+        bad(
+            "empty file",
+            "empty.json",
+            Vec::new(),
+            "(document): is empty",
+        ),
+        bad(
+            "truncated JSON",
+            "truncated.json",
+            valid[..valid.len() / 2].to_vec(),
+            "EOF while parsing",
+        ),
+        bad(
+            "not UTF-8",
+            "latin1.json",
+            vec![b'{', 0xE9, b'}'],
+            "is not UTF-8",
+        ),
+        bad(
+            "unknown extension",
+            "config.yaml",
+            valid.clone(),
+            "unknown extension",
+        ),
+        bad(
+            "unknown top-level field",
+            "unknown-top.json",
+            json_with(|v| v["extra"] = 1.into()),
+            "unknown field `extra`",
+        ),
+        bad(
+            "unknown nested field",
+            "unknown-nested.json",
+            json_with(|v| v["learner"]["critic"]["phi"]["n_term"] = 9.into()),
+            "learner: unknown field `n_term`",
+        ),
+        bad(
+            "missing section",
+            "missing-section.json",
+            json_with(|v| {
+                v.as_object_mut().unwrap().remove("learner");
+            }),
+            "missing field `learner`",
+        ),
+        bad(
+            "negative width",
+            "negative-width.json",
+            json_with(|v| v["learner"]["critic"]["phi"]["width"] = (-0.1).into()),
+            "learner.critic.phi.width: must be positive and finite, got -0.1",
+        ),
+        bad(
+            "zero terms",
+            "zero-terms.json",
+            json_with(|v| v["learner"]["actor"]["phi"]["n_terms"] = 0.into()),
+            "learner.actor.phi.n_terms: must be at least 1, got 0",
+        ),
+        bad(
+            "absurd number of terms",
+            "huge-terms.json",
+            json_with(|v| v["learner"]["model"]["phi"]["n_terms"] = 1_000_000_000.into()),
+            "learner.model.phi.n_terms: must be at most 1000, got 1000000000",
+        ),
+        bad(
+            "NaN as a string",
+            "nan-string.json",
+            json_with(|v| v["plant"]["arm"]["inertia"] = "NaN".into()),
+            "plant: invalid type: string \"NaN\", expected f64",
+        ),
+        bad(
+            "NaN in TOML",
+            "nan.toml",
+            valid_toml
+                .replacen("inertia = 0.000191", "inertia = nan", 1)
+                .into_bytes(),
+            "plant.arm.inertia: must be positive and finite, got NaN",
+        ),
+        bad(
+            "TOML syntax error",
+            "broken.toml",
+            b"[plant\nsample_period = 0.03\n".to_vec(),
+            "TOML parse error",
+        ),
+        bad(
+            "wrong type",
+            "wrong-type.json",
+            json_with(|v| v["experiment"]["trials"] = "ten".into()),
+            "experiment: invalid type: string \"ten\", expected usize",
+        ),
+        bad(
+            "negative count",
+            "negative-count.json",
+            json_with(|v| v["experiment"]["experiments"] = (-1).into()),
+            "invalid value: integer `-1`, expected usize",
+        ),
+        bad(
+            "min >= max",
+            "min-max.json",
+            json_with(|v| {
+                v["experiment"]["reference_range"] = serde_json::json!({"min": 2.0, "max": 1.0})
+            }),
+            "experiment.reference_range: min must be below max, got min 2 and max 1",
+        ),
+        bad(
+            "reference range outside the critic's domain",
+            "range-domain.json",
+            json_with(|v| v["experiment"]["reference_range"]["max"] = 4.0.into()),
+            "experiment.reference_range: must lie within the critic's reference domain",
+        ),
+        bad(
+            "discount outside [0, 1)",
+            "discount.json",
+            json_with(|v| v["learner"]["discount"] = 1.0.into()),
+            "learner.discount",
+        ),
+        bad(
+            "trace decay outside [0, 1]",
+            "trace.json",
+            json_with(|v| v["learner"]["trace_decay"] = 1.5.into()),
+            "learner.trace_decay",
+        ),
+        bad(
+            "zero trials",
+            "zero-trials.json",
+            json_with(|v| v["experiment"]["trials"] = 0.into()),
+            "experiment.trials: must be at least 1, got 0",
+        ),
+        bad(
+            "zero sample period",
+            "zero-period.json",
+            json_with(|v| v["plant"]["sample_period"] = 0.0.into()),
+            "plant.sample_period: must be positive and finite, got 0",
+        ),
+        bad(
+            "sample periods disagree",
+            "period-mismatch.json",
+            json_with(|v| v["plant"]["sample_period"] = 0.02.into()),
+            "learner.sample_period: must equal plant.sample_period (0.02), got 0.03",
+        ),
+        bad(
+            "negative PD gain",
+            "negative-gain.json",
+            json_with(|v| v["nominal"]["pd"]["kp"] = (-5.0).into()),
+            "nominal.pd.kp: must be positive and finite, got -5",
+        ),
+        bad(
+            "trial shorter than a sample",
+            "short-trial.json",
+            json_with(|v| v["experiment"]["trial_duration"] = 0.001.into()),
+            "experiment.trial_duration: must last at least 1 sample(s)",
+        ),
+        bad(
+            "analysis window longer than the experiment",
+            "window.json",
+            json_with(|v| v["experiment"]["analysis_window"] = 50.into()),
+            "experiment.analysis_window: must be at most 2, got 50",
+        ),
+        bad(
+            "no greedy references",
+            "no-greedy.json",
+            json_with(|v| v["experiment"]["greedy_references"] = serde_json::json!([])),
+            "experiment.greedy_references (length): must be at least 1, got 0",
+        ),
+        BadInput {
+            name: "unwritable output folder",
+            file: Some(("valid.json", valid.clone())),
+            extra: vec![s("--out"), blocker.join("sub").display().to_string()],
+            command: None,
+            expected: "output folder",
+        },
+        BadInput {
+            name: "zero jobs",
+            file: Some(("valid.json", valid.clone())),
+            extra: vec![s("--jobs"), s("0")],
+            command: None,
+            expected: "--jobs: must be at least 1, got 0",
+        },
+        BadInput {
+            name: "zero trials on the command line",
+            file: Some(("valid.json", valid.clone())),
+            extra: vec![s("--trials"), s("0")],
+            command: None,
+            expected: "experiment.trials: must be at least 1, got 0",
+        },
+        BadInput {
+            name: "unknown option",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![s("reproduce"), s("--trails"), s("3")]),
+            expected: "unexpected argument '--trails'",
+        },
+        BadInput {
+            name: "missing model file",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("mlac"),
+                s("--reference"),
+                s("1"),
+                s("--model"),
+                dir.join("nope.json").display().to_string(),
+            ]),
+            expected: "model file",
+        },
+        BadInput {
+            name: "model file of the wrong shape",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("mlac"),
+                s("--reference"),
+                s("1"),
+                s("--model"),
+                model_garbage.display().to_string(),
+            ]),
+            expected: "is neither a saved learner nor a compensator",
+        },
+        BadInput {
+            name: "empty model file",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("mlac"),
+                s("--reference"),
+                s("1"),
+                s("--model"),
+                empty_model.display().to_string(),
+            ]),
+            expected: "is empty",
+        },
+        BadInput {
+            name: "mlac without a model",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("mlac"),
+                s("--reference"),
+                s("1"),
+            ]),
+            expected: "needs --model",
+        },
+        BadInput {
+            name: "non-finite reference",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("pd"),
+                s("--reference"),
+                s("NaN"),
+            ]),
+            expected: "--reference: must be finite, got NaN",
+        },
+        BadInput {
+            name: "negative duration",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("pd"),
+                s("--reference"),
+                s("1"),
+                s("--duration=-2"),
+            ]),
+            expected: "--duration: must be positive, got -2",
+        },
+    ];
+    assert!(cases.len() >= 15);
+
+    for case in cases {
+        let args: Vec<String> = match &case.command {
+            Some(command) => command.clone(),
+            None => {
+                let (file_name, content) =
+                    case.file.clone().unwrap_or(("missing.json", Vec::new()));
+                let path = dir.join(file_name);
+                if case.file.is_some() {
+                    std::fs::write(&path, content).unwrap();
+                }
+                let mut args = vec![s("reproduce"), s("--config"), path.display().to_string()];
+                if !case.extra.iter().any(|arg| arg == "--out") {
+                    args.extend([s("--out"), dir.join("out").display().to_string()]);
+                }
+                args.extend(case.extra.iter().cloned());
+                args
+            }
+        };
+        let arg_refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = mlac(&arg_refs);
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{}: {message}", case.name);
+        assert!(
+            message.contains(case.expected),
+            "{}: expected `{}` in: {message}",
+            case.name,
+            case.expected
+        );
+        assert!(!message.contains("panicked"), "{}: {message}", case.name);
+    }
+}
+
+#[test]
+fn simulate_reports_the_documented_fields() {
+    let output = mlac(&[
+        "simulate",
+        "--controller",
+        "pd",
+        "--reference",
+        "1.2",
+        "--duration",
+        "2.4",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["controller"], "pd");
+    assert_eq!(report["reference"], 1.2);
+    assert!((report["duration"].as_f64().unwrap() - 2.4).abs() < 1e-12);
+    let trajectory = report["trajectory"].as_array().unwrap();
+    assert_eq!(trajectory.len(), 81);
+    for point in trajectory {
+        for field in ["t", "phi", "phi_dot", "u"] {
+            assert!(point[field].is_f64(), "{field}");
+        }
+        assert!(point["u"].as_f64().unwrap().abs() <= 10.0);
+    }
+    // The reward over the first 1.8 s and the final error, recomputed from the trajectory.
+    let reward: f64 = trajectory[1..=60]
+        .iter()
+        .map(|point| sample_reward(point["phi"].as_f64().unwrap(), 1.2))
+        .sum();
+    assert!((report["cumulative_reward"].as_f64().unwrap() - reward).abs() < 1e-9);
+    let last_phi = trajectory[80]["phi"].as_f64().unwrap();
+    assert!((report["final_error"].as_f64().unwrap() - (1.2 - last_phi)).abs() < 1e-12);
+
+    let csv = mlac(&[
+        "simulate",
+        "--controller",
+        "pd-ff",
+        "--reference",
+        "2",
+        "--duration",
+        "0.3",
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,phi,phi_dot,u");
+    assert_eq!(lines.len(), 1 + 11);
+}
+
+#[test]
+fn train_saves_models_that_simulate_loads() {
+    let dir = fresh_dir("cli-train");
+    let config = write_config(&dir, "train.json", &small_config(1, 3));
+    let out = dir.join("out");
+    let output = mlac(&[
+        "train",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let model = out.join("models/000.json");
+    assert!(
+        model.is_file()
+            && out.join("trials.csv").is_file()
+            && out.join("experiments/000.json").is_file()
+    );
+
+    let output = mlac(&[
+        "simulate",
+        "--controller",
+        "mlac",
+        "--reference",
+        "1.5",
+        "--duration",
+        "1.8",
+        "--model",
+        model.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let setup = Setup::new(ExperimentConfig::paper()).unwrap();
+    let compensator = load_model(&model).unwrap();
+    let trajectory = simulate(&setup, ControllerKind::Mlac, Some(&compensator), 1.5, 60).unwrap();
+    assert_eq!(
+        report["cumulative_reward"].as_f64().unwrap(),
+        trajectory.cumulative_reward(60)
+    );
+}
+
+#[test]
+fn baselines_print_a_table_and_json() {
+    let output = mlac(&["baselines", "--json"]);
+    assert!(output.status.success());
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(rows.len(), 18);
+    for row in rows.iter().filter(|row| row["controller"] == "pd_ff") {
+        assert!(row["steady_state_error"].as_f64().unwrap().abs() < 1e-6);
+    }
+    let table = String::from_utf8(mlac(&["baselines"]).stdout).unwrap();
+    assert!(
+        table.contains("PD + feed-forward") && table.lines().count() == 3 + 6,
+        "{table}"
+    );
+}
+
+fn wait_for(path: &Path, child: &mut std::process::Child) {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while !path.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {} appeared",
+            path.display()
+        );
+        assert!(
+            Instant::now() < deadline,
+            "timed out waiting for {}",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+#[test]
+fn a_killed_run_resumes_to_identical_outputs() {
+    const EXPERIMENTS: usize = 4;
+    let dir = fresh_dir("cli-kill-resume");
+    let config = write_config(&dir, "small.json", &small_config(EXPERIMENTS, 8));
+    let config = config.to_str().unwrap();
+    let (killed, whole) = (dir.join("killed"), dir.join("whole"));
+
+    // Killed (SIGKILL) as soon as the first experiment is on disk.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mlac"))
+        .args([
+            "reproduce",
+            "--config",
+            config,
+            "--jobs",
+            "1",
+            "--out",
+            killed.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for(&experiment_path(&killed, 0), &mut child);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let finished = (0..EXPERIMENTS)
+        .filter(|&index| experiment_path(&killed, index).exists())
+        .count();
+    assert!(
+        (1..EXPERIMENTS).contains(&finished),
+        "{finished} experiments finished before the kill"
+    );
+    assert!(!killed.join("summary.json").exists());
+
+    let resumed = mlac(&[
+        "reproduce",
+        "--config",
+        config,
+        "--jobs",
+        "2",
+        "--resume",
+        "--out",
+        killed.to_str().unwrap(),
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let stdout = String::from_utf8_lossy(&resumed.stdout);
+    assert!(stdout.contains(&format!("({finished} resumed")), "{stdout}");
+
+    let uninterrupted = mlac(&[
+        "reproduce",
+        "--config",
+        config,
+        "--jobs",
+        "1",
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(uninterrupted.status.success(), "{}", stderr(&uninterrupted));
+    assert_same_outputs(&killed, &whole);
+
+    // A resume with another configuration is refused, naming the experiment file.
+    let other = write_config(&dir, "other.json", &small_config(EXPERIMENTS, 9));
+    let refused = mlac(&[
+        "reproduce",
+        "--config",
+        other.to_str().unwrap(),
+        "--resume",
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("was produced with another configuration"),
+        "{}",
+        stderr(&refused)
+    );
+}

@@ -1,0 +1,232 @@
+//! A small reproduction end to end through the library: every output file and summary field,
+//! numbers cross-checked against independent recomputation, and byte-identical results with
+//! one and two threads.
+
+mod common;
+
+use common::{assert_same_outputs, fresh_dir, small_config};
+use experiment_runner::{
+    ControllerKind, ExperimentConfig, ExperimentRecord, NoObserver, RunOptions, Setup, analyse,
+    reproduce, trial_reward,
+};
+
+const EXPERIMENTS: usize = 2;
+const TRIALS: usize = 10;
+
+fn run(setup: &Setup, name: &str, jobs: usize) -> std::path::PathBuf {
+    let out = fresh_dir(name);
+    reproduce(
+        setup,
+        &RunOptions {
+            out: out.clone(),
+            jobs,
+            resume: false,
+        },
+        &NoObserver,
+    )
+    .unwrap();
+    out
+}
+
+#[test]
+fn small_reproduction_writes_every_file_and_is_independent_of_jobs() {
+    let setup = Setup::new(small_config(EXPERIMENTS, TRIALS)).unwrap();
+    let out = run(&setup, "reproduction-jobs1", 1);
+
+    for name in ["fig4", "fig5", "actor"] {
+        let png = std::fs::read(out.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("</svg>"), "{name}.svg");
+    }
+    for index in 0..EXPERIMENTS {
+        assert!(out.join(format!("experiments/{index:03}.json")).is_file());
+    }
+
+    // config.json is the exact configuration.
+    let config = ExperimentConfig::load(&out.join("config.json")).unwrap();
+    assert_eq!(&config, setup.config());
+
+    // summary.json carries every field scripts rely on.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["experiments"], EXPERIMENTS);
+    assert_eq!(summary["trials"], TRIALS);
+    assert_eq!(summary["seed"], setup.config().experiment.seed);
+    assert!(summary["wall_seconds"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["diverged_experiments"], 0);
+    for field in ["mlac_mean_reward_last100", "pd_mean_reward_last100"] {
+        let value = summary[field].as_f64().unwrap();
+        assert!((0.0..=60.0).contains(&value), "{field}: {value}");
+    }
+    assert!(summary.get("convergence_trial").is_some());
+    assert!(summary["windows_below_pd"].as_u64().unwrap() <= 2);
+    let greedy = &summary["greedy_final"];
+    let n_references = setup.config().experiment.greedy_references.len();
+    for field in ["references", "mlac", "pd", "pid", "pd_ff"] {
+        assert_eq!(
+            greedy[field].as_array().unwrap().len(),
+            n_references,
+            "greedy_final.{field}"
+        );
+    }
+    let steps = summary["step_responses"].as_array().unwrap();
+    assert_eq!(
+        steps.len(),
+        4 * setup.config().experiment.step_references.len()
+    );
+    for step in steps {
+        let controller = step["controller"].as_str().unwrap();
+        assert!(["pd", "pid", "pd_ff", "mlac"].contains(&controller));
+        assert!(step["reference"].is_f64());
+        for field in [
+            "steady_state_error",
+            "rise_time",
+            "settling_time",
+            "overshoot_percent",
+            "iae",
+            "ise",
+            "itae",
+        ] {
+            assert!(step.get(field).is_some(), "{controller}: {field}");
+        }
+        assert!(step["steady_state_error"].is_f64(), "{controller}");
+    }
+    let claims = summary["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 4);
+
+    // trials.csv: one row per experiment and trial; PD rewards recomputed independently.
+    let mut reader = csv::Reader::from_path(out.join("trials.csv")).unwrap();
+    assert_eq!(
+        reader.headers().unwrap(),
+        vec![
+            "experiment",
+            "trial",
+            "reference",
+            "mlac_reward",
+            "pd_reward"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), EXPERIMENTS * TRIALS);
+    let mut pd_sum = 0.0;
+    for row in &rows {
+        let reference: f64 = row[2].parse().unwrap();
+        let pd: f64 = row[4].parse().unwrap();
+        assert_eq!(
+            pd,
+            trial_reward(&setup, ControllerKind::Pd, None, reference).unwrap()
+        );
+        pd_sum += pd;
+        assert!(row[3].parse::<f64>().is_ok());
+    }
+    let pd_mean = summary["pd_mean_reward_last100"].as_f64().unwrap();
+    assert!((pd_mean - pd_sum / rows.len() as f64).abs() < 1e-9);
+
+    // step_responses.csv: every sample of every response.
+    let mut reader = csv::Reader::from_path(out.join("step_responses.csv")).unwrap();
+    assert_eq!(
+        reader.headers().unwrap(),
+        vec![
+            "controller",
+            "experiment",
+            "reference",
+            "t",
+            "phi",
+            "phi_dot",
+            "u"
+        ]
+    );
+    let responses = (3 + EXPERIMENTS) * setup.config().experiment.step_references.len();
+    assert_eq!(
+        reader.records().count(),
+        responses * (setup.step_samples() + 1)
+    );
+
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Claims"));
+    let verdicts = report
+        .lines()
+        .filter(|line| line.contains(": HELD.**") || line.contains(": NOT HELD.**"))
+        .count();
+    assert_eq!(verdicts, 4, "{report}");
+    assert!(report.contains("## Deviations from the paper"));
+
+    // Two threads: the same bytes.
+    let out_two = run(&setup, "reproduction-jobs2", 2);
+    assert_same_outputs(&out, &out_two);
+}
+
+#[test]
+fn a_diverging_learner_is_recorded_and_reported() {
+    let mut config = small_config(2, 6);
+    // A step size no learner survives: the process model's parameters overflow at once.
+    config.learner.model.learning_rate = 1e300;
+    let setup = Setup::new(config).unwrap();
+    let out = fresh_dir("reproduction-diverged");
+    let outcome = reproduce(
+        &setup,
+        &RunOptions {
+            out: out.clone(),
+            jobs: 2,
+            resume: false,
+        },
+        &NoObserver,
+    )
+    .unwrap();
+    assert_eq!(outcome.summary.diverged_experiments, 2);
+    for divergence in &outcome.summary.divergences {
+        let record: ExperimentRecord = serde_json::from_slice(
+            &std::fs::read(out.join(format!("experiments/{:03}.json", divergence.experiment)))
+                .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(record.mlac_rewards.len(), divergence.trial - 1);
+        assert_eq!(record.pd_rewards.len(), 6);
+        assert!(record.compensator.is_none());
+        assert!(
+            divergence.reason.contains("non-finite"),
+            "{}",
+            divergence.reason
+        );
+    }
+    assert!(outcome.summary.claims.iter().all(|claim| !claim.held));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Diverged experiments: 2 of 2"));
+    assert!(report.contains("diverged in trial"));
+}
+
+#[test]
+fn analysis_keeps_finished_experiments_when_one_diverged() {
+    let setup = Setup::new(small_config(3, 6)).unwrap();
+    let mut records: Vec<ExperimentRecord> = (0..3)
+        .map(|index| {
+            experiment_runner::run_experiment(&setup, index, &NoObserver)
+                .unwrap()
+                .record
+        })
+        .collect();
+    // Experiment 1 as if its learner had failed in trial 4.
+    records[1].mlac_rewards.truncate(3);
+    records[1].compensator = None;
+    records[1].divergence = Some(experiment_runner::Divergence {
+        trial: 4,
+        reason: "non-finite actor update".to_owned(),
+    });
+    let analysis = analyse(&setup, &records).unwrap();
+    let summary = &analysis.summary;
+    assert_eq!(summary.diverged_experiments, 1);
+    assert_eq!(summary.divergences[0].experiment, 1);
+    // Means over the two finished experiments only.
+    let expected: f64 = [&records[0], &records[2]]
+        .iter()
+        .flat_map(|record| record.mlac_rewards.iter())
+        .sum::<f64>()
+        / 12.0;
+    assert!((summary.mlac_mean_reward_last100.unwrap() - expected).abs() < 1e-9);
+    assert_eq!(
+        analysis.mlac_steps.len(),
+        2 * setup.config().experiment.step_references.len()
+    );
+    assert_eq!(analysis.actor.learned.len(), 2);
+}
