@@ -33,30 +33,37 @@ fn next_state(state: &[f64; 2], compensation: f64, k: usize) -> [f64; 2] {
 }
 
 fn bench_learner(c: &mut Criterion) {
-    let config = LearnerConfig::paper();
     let mut group = c.benchmark_group("learner_paper_critic5x9x11_actor9_model9");
-    let mut learner = warmed_learner(config);
-    let reference = [1.2, 0.0];
-    let mut state = [std::f64::consts::PI, 0.0];
-    let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
-    let mut k = 0usize;
-    group.bench_function("learning_step", |b| {
-        b.iter(|| {
-            k += 1;
-            if k % 60 == 0 {
-                state = [std::f64::consts::PI, 0.0];
-                compensation = learner.begin_trial(&state, &reference).expect("finite");
-            }
-            state = next_state(&state, compensation, k);
-            compensation = learner
-                .step(
-                    black_box(&state),
-                    &reference,
-                    compensation.clamp(-10.0, 10.0),
-                )
-                .expect("finite");
-        })
-    });
+    let pruned = LearnerConfig::paper();
+    let exact = LearnerConfig {
+        pruning_tolerance: 0.0,
+        ..pruned
+    };
+    for (name, config) in [("learning_step", pruned), ("learning_step_unpruned", exact)] {
+        let mut learner = warmed_learner(config);
+        let reference = [1.2, 0.0];
+        let mut state = [std::f64::consts::PI, 0.0];
+        let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
+        let mut k = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                if k % 60 == 0 {
+                    state = [std::f64::consts::PI, 0.0];
+                    compensation = learner.begin_trial(&state, &reference).expect("finite");
+                }
+                state = next_state(&state, compensation, k);
+                compensation = learner
+                    .step(
+                        black_box(&state),
+                        &reference,
+                        compensation.clamp(-10.0, 10.0),
+                    )
+                    .expect("finite");
+            })
+        });
+    }
+    let mut learner = warmed_learner(pruned);
     group.bench_function("greedy_step", |b| {
         b.iter(|| black_box(learner.greedy(black_box(&[1.0, -0.5]))))
     });
