@@ -401,13 +401,26 @@ impl RuleBase {
 
     /// One pass over the active rules per output: the output and, if asked, the Jacobian
     /// parts, summed in local accumulators and scattered into `jac` at the end.
-    fn accumulate(
+    fn accumulate(&self, firing: &Firing, y: &mut [f64], jac: Option<(&mut [f64], JacobianParts)>) {
+        match self.regressor_len() {
+            1 => self.accumulate_with::<1>(firing, y, jac),
+            2 => self.accumulate_with::<2>(firing, y, jac),
+            3 => self.accumulate_with::<3>(firing, y, jac),
+            4 => self.accumulate_with::<4>(firing, y, jac),
+            _ => self.accumulate_with::<0>(firing, y, jac),
+        }
+    }
+
+    /// [`Self::accumulate`] for a regressor of `W` entries known at compile time (so that the
+    /// per-rule loops unroll), or of any length for `W = 0`.
+    fn accumulate_with<const W: usize>(
         &self,
         firing: &Firing,
         y: &mut [f64],
         mut jac: Option<(&mut [f64], JacobianParts)>,
     ) {
-        let width = self.regressor_len();
+        let width = if W == 0 { self.regressor_len() } else { W };
+        let regressor = &firing.regressor[..width];
         let n_antecedents = self.antecedents.len();
         let n_regressors = self.regressors.len();
         if let Some((jac, _)) = jac.as_mut() {
@@ -419,7 +432,7 @@ impl RuleBase {
             let mut d_regressor = [0.0; FAST_PATH_LIMIT];
             for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
                 let beta = &self.params[(rule * self.n_outputs + o) * width..][..width];
-                let local = dot(beta, &firing.regressor);
+                let local = dot(beta, regressor);
                 value += weight * local;
                 if let Some((_, parts)) = jac {
                     if parts == JacobianParts::Full {
@@ -457,16 +470,8 @@ impl RuleBase {
     /// `∂y_o/∂θ[(i m + o) P + r] = φ[i P + r]`. For one output the features are `∂y/∂θ`.
     pub fn add_features(&self, firing: &Firing, scale: f64, out: &mut [f64]) {
         assert_eq!(out.len(), self.n_features(), "feature length");
-        let width = self.regressor_len();
-        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
-            let w = scale * weight;
-            for (o, r) in out[rule * width..][..width]
-                .iter_mut()
-                .zip(&firing.regressor)
-            {
-                *o += w * r;
-            }
-        }
+        // The features are the parameter gradient of a one-output rule base.
+        add_param_gradient(firing, 1, self.regressor_len(), &[1.0], scale, out);
     }
 
     /// `grad = Σ_o w_o ∂y_o/∂θ` (a vector–Jacobian product; `w = [1]` for one output gives
@@ -584,12 +589,33 @@ fn add_param_gradient(
     target: &mut [f64],
 ) {
     assert_eq!(output_weights.len(), n_outputs, "output weight length");
+    match width {
+        1 => add_param_gradient_with::<1>(firing, n_outputs, width, output_weights, step, target),
+        2 => add_param_gradient_with::<2>(firing, n_outputs, width, output_weights, step, target),
+        3 => add_param_gradient_with::<3>(firing, n_outputs, width, output_weights, step, target),
+        4 => add_param_gradient_with::<4>(firing, n_outputs, width, output_weights, step, target),
+        _ => add_param_gradient_with::<0>(firing, n_outputs, width, output_weights, step, target),
+    }
+}
+
+/// `target += step Σ_o w_o ∂y_o/∂θ` for a regressor of `W` entries known at compile time, or of
+/// `width` entries for `W = 0`.
+fn add_param_gradient_with<const W: usize>(
+    firing: &Firing,
+    n_outputs: usize,
+    width: usize,
+    output_weights: &[f64],
+    step: f64,
+    target: &mut [f64],
+) {
+    let width = if W == 0 { width } else { W };
+    let regressor = &firing.regressor[..width];
     for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
         for (o, &w_o) in output_weights.iter().enumerate() {
             let scale = step * w_o * weight;
             for (t, r) in target[(rule * n_outputs + o) * width..][..width]
                 .iter_mut()
-                .zip(&firing.regressor)
+                .zip(regressor)
             {
                 *t += scale * r;
             }
