@@ -13,7 +13,7 @@
 use std::env;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::{Command, ExitCode, Stdio};
 
 use anyhow::{Context, Result, bail};
 
@@ -117,7 +117,9 @@ fn reproduce(args: &[OsString]) -> Result<ExitCode> {
 
     // The working directory stays the user's, so that a relative `--out` means what she
     // expects; the manifest path points cargo at this workspace wherever that is.
-    let status = Command::new(cargo())
+    // mlac's stdout (a one-line summary and the verdicts) is captured so that the verdicts
+    // are printed once, from the report; its stderr (progress bar, errors) goes straight through.
+    let output = Command::new(cargo())
         .arg("run")
         .arg("--manifest-path")
         .arg(root.join("Cargo.toml"))
@@ -131,11 +133,18 @@ fn reproduce(args: &[OsString]) -> Result<ExitCode> {
             "--",
         ])
         .args(&mlac_args)
-        .status()
+        .stdin(Stdio::inherit())
+        .stderr(Stdio::inherit())
+        .output()
         .context("could not start cargo to build and run the release `mlac` binary")?;
-    if !status.success() {
-        eprintln!("xtask: `mlac reproduce` failed ({status})");
-        return Ok(exit_code_of(status.code()));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    if !output.status.success() {
+        print!("{stdout}");
+        eprintln!("xtask: `mlac reproduce` failed ({})", output.status);
+        return Ok(exit_code_of(output.status.code()));
+    }
+    if let Some(first_line) = stdout.lines().next() {
+        println!("{first_line}");
     }
 
     let out = if out.is_absolute() {

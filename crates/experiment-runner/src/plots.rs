@@ -194,20 +194,14 @@ impl Figure for Fig4<'_> {
             .filter(|(_, p)| p.mean.is_finite())
             .map(|(idx, p)| (trial_x(idx), p.mean))
             .collect();
+        // Per-trial means are noisy (each trial has its own reference): both curves are thin
+        // solid lines told apart by colour, since a dashed PD, as in the paper, breaks up.
         chart
-            .draw_series(DashedLineSeries::new(
-                pd_points,
-                7,
-                5,
-                PD_COLOUR.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(pd_points, PD_COLOUR.stroke_width(1)))
             .map_err(text_error)?
             .label("PD alone (paired references)")
             .legend(|(x, y)| {
-                PathElement::new(
-                    vec![(x, y), (x + 10, y), (x + 20, y)],
-                    PD_COLOUR.stroke_width(2),
-                )
+                PathElement::new(vec![(x, y), (x + 20, y)], PD_COLOUR.stroke_width(2))
             });
         let mlac_points: Vec<(f64, f64)> = curves
             .mlac
@@ -256,9 +250,7 @@ impl Figure for Fig4<'_> {
                 ))
                 .map_err(text_error)?
                 .label("PD alone at the fixed evaluation references")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 4, y)], GREEDY_COLOUR.stroke_width(1))
-                });
+                .legend(|(x, y)| dashed_sample!(x, y, GREEDY_COLOUR.stroke_width(1)));
         }
         chart
             .configure_series_labels()
@@ -415,9 +407,7 @@ impl Fig5<'_> {
                     ))
                     .map_err(text_error)?
                     .label(kind.label())
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], PD_COLOUR.stroke_width(2))
-                    }),
+                    .legend(|(x, y)| dashed_sample!(x, y, PD_COLOUR.stroke_width(2))),
                 ControllerKind::Pid => chart
                     .draw_series(LineSeries::new(points, PID_COLOUR.stroke_width(2)))
                     .map_err(text_error)?
@@ -434,9 +424,7 @@ impl Fig5<'_> {
                     ))
                     .map_err(text_error)?
                     .label(kind.label())
-                    .legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], FF_COLOUR.stroke_width(2))
-                    }),
+                    .legend(|(x, y)| dashed_sample!(x, y, FF_COLOUR.stroke_width(2))),
             };
         }
         if !learned.is_empty() {
@@ -545,9 +533,7 @@ impl Figure for ActorFigure<'_> {
             ))
             .map_err(text_error)?
             .label("exact gravity feed-forward -(R/K) M g l sin(phi), saturated")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], GREEDY_COLOUR.stroke_width(2))
-            });
+            .legend(|(x, y)| dashed_sample!(x, y, GREEDY_COLOUR.stroke_width(2)));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
