@@ -26,6 +26,10 @@ use crate::{FuzzyError, Membership};
 pub struct Partition {
     terms: Vec<Membership>,
     all_gaussian: bool,
+    /// Centres of the terms when all are Gaussian (empty otherwise), for the hot loop.
+    centers: Vec<f64>,
+    /// `1 / s2` of each term when all are Gaussian (empty otherwise).
+    inv_widths: Vec<f64>,
 }
 
 impl Partition {
@@ -40,9 +44,22 @@ impl Partition {
         let all_gaussian = terms
             .iter()
             .all(|t| matches!(t, Membership::Gaussian { .. }));
+        let (centers, inv_widths) = if all_gaussian {
+            terms
+                .iter()
+                .map(|t| {
+                    let (c, w) = gaussian_parts(t);
+                    (c, 1.0 / w)
+                })
+                .unzip()
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Ok(Self {
             terms,
             all_gaussian,
+            centers,
+            inv_widths,
         })
     }
 
@@ -183,6 +200,61 @@ impl Partition {
             derivatives.fill(f64::NAN);
             return;
         }
+        let mut max_log = f64::NEG_INFINITY;
+        for (((log, slope), &center), &inv_width) in degrees
+            .iter_mut()
+            .zip(derivatives.iter_mut())
+            .zip(&self.centers)
+            .zip(&self.inv_widths)
+        {
+            let d = z - center;
+            *log = -0.5 * d * d * inv_width;
+            *slope = -d * inv_width;
+            max_log = max_log.max(*log);
+        }
+        // The rounding error of each log-degree is about 1e-16 of its size: below
+        // FAR_LOG_DEGREE it stays under 1e-10 and the plain formula is accurate; beyond, the
+        // differences to a reference term are computed directly.
+        if max_log < FAR_LOG_DEGREE {
+            self.normalized_gaussian_far(z, log_cutoff, degrees, derivatives);
+            return;
+        }
+        let mut sum = 0.0;
+        for log in degrees.iter_mut() {
+            let shifted = *log - max_log;
+            // Terms pruned by the caller's tolerance are left out before any exponential.
+            *log = if shifted < log_cutoff {
+                0.0
+            } else {
+                shifted.exp()
+            };
+            sum += *log;
+        }
+        let inv = 1.0 / sum;
+        let mut mean_slope = 0.0;
+        for (w, slope) in degrees.iter_mut().zip(derivatives.iter()) {
+            *w *= inv;
+            mean_slope += *w * slope;
+        }
+        for (d, w) in derivatives.iter_mut().zip(degrees.iter()) {
+            *d = *w * (*d - mean_slope);
+        }
+    }
+
+    /// [`Partition::normalized_gaussian`] far outside the terms, where `z - c_a` rounds alike
+    /// for every centre.
+    fn normalized_gaussian_far(
+        &self,
+        z: f64,
+        log_cutoff: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) {
+        if !z.is_finite() {
+            degrees.fill(f64::NAN);
+            derivatives.fill(f64::NAN);
+            return;
+        }
         let reference = self.reference_term(z);
         let (reference_center, reference_width) = gaussian_parts(&self.terms[reference]);
         let reference_distance = z - reference_center;
@@ -310,6 +382,10 @@ impl Partition {
 }
 
 /// Centre and width of a Gaussian term (called on all-Gaussian partitions only).
+/// Log-degree (of the nearest term) below which [`Partition::normalized_gaussian`] switches to
+/// the far-out formula.
+const FAR_LOG_DEGREE: f64 = -1e6;
+
 fn gaussian_parts(term: &Membership) -> (f64, f64) {
     match *term {
         Membership::Gaussian { center, width } => (center, width),

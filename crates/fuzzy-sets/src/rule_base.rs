@@ -355,6 +355,13 @@ impl RuleBase {
             rules.resize(n_old * n_active, 0);
             weights.resize(n_old * n_active, 0.0);
             weight_derivatives.resize(n_old * n_active * n_antecedents, 0.0);
+            // Plain slices, so the loop keeps its pointers in registers.
+            let (rules, weights, weight_derivatives) = (
+                &mut rules[..],
+                &mut weights[..],
+                &mut weight_derivatives[..],
+            );
+            let (degrees, derivatives) = (&degrees[..], &derivatives[..]);
             for k in (0..n_old).rev() {
                 let (rule, weight) = (rules[k], weights[k]);
                 for (q, &t) in active.iter().enumerate().rev() {
