@@ -1,0 +1,304 @@
+//! Construction errors: every [`FuzzyError`] variant that the public constructors can return,
+//! asserted on the returned value, and the error text (lowercase, no trailing period, naming
+//! the bad value).
+
+use fuzzy_sets::{
+    Antecedent, Consequent, FuzzyError, MAX_RULES, Membership, Partition, Regressor, RuleBase,
+};
+
+fn gaussians(n_terms: usize) -> Partition {
+    Partition::gaussian_equidistant(-1.0, 1.0, n_terms, 0.2).unwrap()
+}
+
+fn antecedent(input: usize, n_terms: usize) -> Antecedent {
+    Antecedent {
+        input,
+        partition: gaussians(n_terms),
+    }
+}
+
+fn takagi_sugeno(regressors: Vec<Regressor>) -> Consequent {
+    Consequent::TakagiSugeno { regressors }
+}
+
+#[test]
+fn no_terms() {
+    assert_eq!(Partition::new(vec![]), Err(FuzzyError::NoTerms));
+    assert_eq!(
+        Partition::gaussian_equidistant(0.0, 1.0, 0, 0.1),
+        Err(FuzzyError::NoTerms)
+    );
+    assert_eq!(
+        Partition::triangular_equidistant(0.0, 1.0, 0),
+        Err(FuzzyError::NoTerms)
+    );
+}
+
+#[test]
+fn invalid_width() {
+    for width in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let is_it = |r: Result<_, FuzzyError>| matches!(r, Err(FuzzyError::InvalidWidth(w)) if w.to_bits() == width.to_bits());
+        assert!(
+            is_it(Membership::gaussian(0.0, width).map(|_| ())),
+            "{width}"
+        );
+        assert!(
+            is_it(Partition::gaussian_equidistant(0.0, 1.0, 3, width).map(|_| ())),
+            "{width}"
+        );
+        assert!(is_it(
+            Partition::new(vec![Membership::Gaussian { center: 0.0, width }]).map(|_| ())
+        ));
+    }
+}
+
+#[test]
+fn invalid_interval() {
+    for (min, max) in [
+        (1.0, 1.0),
+        (2.0, 1.0),
+        (f64::NAN, 1.0),
+        (0.0, f64::NAN),
+        (0.0, f64::INFINITY),
+        (f64::NEG_INFINITY, 0.0),
+    ] {
+        let is_it = |r: Result<Partition, FuzzyError>| {
+            matches!(r, Err(FuzzyError::InvalidInterval { min: a, max: b })
+                if a.to_bits() == min.to_bits() && b.to_bits() == max.to_bits())
+        };
+        assert!(
+            is_it(Partition::gaussian_equidistant(min, max, 3, 0.1)),
+            "[{min}, {max}]"
+        );
+        assert!(
+            is_it(Partition::triangular_equidistant(min, max, 3)),
+            "[{min}, {max}]"
+        );
+        // A single term is checked the same way, although it only uses the midpoint.
+        assert!(
+            is_it(Partition::gaussian_equidistant(min, max, 1, 0.1)),
+            "[{min}, {max}]"
+        );
+    }
+}
+
+#[test]
+fn non_finite_values() {
+    assert!(matches!(
+        Membership::gaussian(f64::INFINITY, 1.0),
+        Err(FuzzyError::NonFinite { what: "gaussian center", value }) if value == f64::INFINITY
+    ));
+    assert!(matches!(
+        Membership::triangular(f64::NAN, 0.0, 1.0),
+        Err(FuzzyError::NonFinite { what: "triangular breakpoint", value }) if value.is_nan()
+    ));
+    assert!(matches!(
+        Membership::trapezoidal(0.0, 1.0, 2.0, f64::INFINITY),
+        Err(FuzzyError::NonFinite {
+            what: "trapezoidal breakpoint",
+            ..
+        })
+    ));
+    assert!(matches!(
+        Partition::new(vec![Membership::Triangular {
+            left: 0.0,
+            peak: f64::NAN,
+            right: 1.0
+        }]),
+        Err(FuzzyError::NonFinite {
+            what: "triangular breakpoint",
+            ..
+        })
+    ));
+    for scale in [f64::NAN, f64::INFINITY] {
+        let consequent = takagi_sugeno(vec![Regressor { input: 0, scale }]);
+        assert!(matches!(
+            RuleBase::new(1, vec![antecedent(0, 3)], consequent, 1),
+            Err(FuzzyError::NonFinite {
+                what: "regressor scale",
+                ..
+            })
+        ));
+    }
+    // A non-finite parameter ("parameter") can only come from a format that spells NaN or
+    // infinity; JSON cannot (see tests/serde.rs).
+}
+
+#[test]
+fn bad_breakpoints() {
+    assert_eq!(
+        Membership::triangular(1.0, 0.0, 2.0),
+        Err(FuzzyError::BadBreakpoints {
+            expected: "left <= peak <= right, left < right",
+            got: vec![1.0, 0.0, 2.0],
+        })
+    );
+    assert!(matches!(
+        Membership::triangular(1.0, 1.0, 1.0),
+        Err(FuzzyError::BadBreakpoints { .. })
+    ));
+    assert_eq!(
+        Membership::trapezoidal(0.0, 2.0, 1.0, 3.0),
+        Err(FuzzyError::BadBreakpoints {
+            expected: "left <= left_top <= right_top <= right, left < right",
+            got: vec![0.0, 2.0, 1.0, 3.0],
+        })
+    );
+    assert!(matches!(
+        Membership::trapezoidal(2.0, 2.0, 2.0, 2.0),
+        Err(FuzzyError::BadBreakpoints { .. })
+    ));
+    assert!(matches!(
+        Partition::new(vec![Membership::Triangular {
+            left: 3.0,
+            peak: 2.0,
+            right: 1.0
+        }]),
+        Err(FuzzyError::BadBreakpoints { .. })
+    ));
+}
+
+#[test]
+fn input_out_of_range() {
+    assert_eq!(
+        RuleBase::new(2, vec![antecedent(2, 3)], Consequent::Singleton, 1),
+        Err(FuzzyError::InputOutOfRange {
+            what: "antecedent",
+            index: 2,
+            n_inputs: 2,
+        })
+    );
+    assert_eq!(
+        RuleBase::new(
+            2,
+            vec![antecedent(0, 3)],
+            takagi_sugeno(vec![Regressor::raw(1), Regressor::raw(7)]),
+            1
+        ),
+        Err(FuzzyError::InputOutOfRange {
+            what: "regressor",
+            index: 7,
+            n_inputs: 2,
+        })
+    );
+}
+
+#[test]
+fn repeated_antecedent() {
+    assert_eq!(
+        RuleBase::new(
+            3,
+            vec![antecedent(1, 3), antecedent(0, 2), antecedent(1, 2)],
+            Consequent::Singleton,
+            1
+        ),
+        Err(FuzzyError::RepeatedAntecedent(1))
+    );
+}
+
+#[test]
+fn bad_structure() {
+    assert_eq!(
+        RuleBase::new(1, vec![antecedent(0, 3)], Consequent::Singleton, 0),
+        Err(FuzzyError::BadStructure(
+            "a rule base needs at least 1 output"
+        ))
+    );
+    assert_eq!(
+        RuleBase::new(1, vec![], Consequent::Singleton, 1),
+        Err(FuzzyError::BadStructure(
+            "a rule base needs at least 1 antecedent"
+        ))
+    );
+    // 256³ = 2²⁴ rules > MAX_RULES = 2²²; checked before anything is allocated.
+    assert!(256usize.pow(3) > MAX_RULES);
+    let wide = || Antecedent {
+        input: 0,
+        partition: Partition::gaussian_equidistant(0.0, 1.0, 256, 0.1).unwrap(),
+    };
+    let antecedents = (0..3).map(|input| Antecedent { input, ..wide() }).collect();
+    assert_eq!(
+        RuleBase::new(3, antecedents, Consequent::Singleton, 1),
+        Err(FuzzyError::BadStructure(
+            "the grid has more rules than MAX_RULES"
+        ))
+    );
+    // The parameter count K m P overflows usize: an error, not an overflow panic (debug) or a
+    // wrapped count (release).
+    assert_eq!(
+        RuleBase::new(
+            1,
+            vec![antecedent(0, 4)],
+            Consequent::Singleton,
+            usize::MAX / 2
+        ),
+        Err(FuzzyError::BadStructure(
+            "the number of parameters overflows usize"
+        ))
+    );
+}
+
+#[test]
+fn dimension_mismatch_is_a_load_error() {
+    // Only a loaded document can carry a parameter vector of the wrong length.
+    let document = r#"{"n_inputs":1,"antecedents":[{"input":0,"partition":[
+        {"kind":"gaussian","center":0.0,"width":1.0},{"kind":"gaussian","center":1.0,"width":1.0}]}],
+        "consequent":"singleton","n_outputs":1,"params":[1.0]}"#;
+    let error = serde_json::from_str::<RuleBase>(document).unwrap_err();
+    let expected = FuzzyError::DimensionMismatch {
+        what: "number of parameters",
+        expected: 2,
+        got: 1,
+    };
+    assert!(
+        error.to_string().starts_with(&expected.to_string()),
+        "{error}"
+    );
+}
+
+#[test]
+fn error_text_is_lowercase_without_a_trailing_period() {
+    let errors = [
+        FuzzyError::NoTerms,
+        FuzzyError::InvalidWidth(-1.0),
+        FuzzyError::InvalidInterval { min: 1.0, max: 0.0 },
+        FuzzyError::NonFinite {
+            what: "gaussian center",
+            value: f64::NAN,
+        },
+        FuzzyError::BadBreakpoints {
+            expected: "left <= peak <= right, left < right",
+            got: vec![1.0, 0.0, 2.0],
+        },
+        FuzzyError::DimensionMismatch {
+            what: "number of parameters",
+            expected: 2,
+            got: 1,
+        },
+        FuzzyError::InputOutOfRange {
+            what: "antecedent",
+            index: 3,
+            n_inputs: 2,
+        },
+        FuzzyError::RepeatedAntecedent(1),
+        FuzzyError::BadStructure("a rule base needs at least 1 output"),
+    ];
+    for error in errors {
+        let text = error.to_string();
+        assert!(text.starts_with(|c: char| !c.is_uppercase()), "{text}");
+        assert!(!text.ends_with('.'), "{text}");
+    }
+    assert_eq!(
+        FuzzyError::InvalidInterval { min: 1.0, max: 0.0 }.to_string(),
+        "interval [1, 0] must have finite ends with min < max"
+    );
+    assert_eq!(
+        FuzzyError::InputOutOfRange {
+            what: "regressor",
+            index: 3,
+            n_inputs: 2
+        }
+        .to_string(),
+        "regressor index 3 is out of range for 2 inputs"
+    );
+}

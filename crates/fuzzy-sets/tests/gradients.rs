@@ -1,0 +1,766 @@
+//! Properties of rule bases and partitions on random structures, parameters and inputs: the
+//! gradients against central differences, the output and degrees against a naive reference
+//! implementation, pruning, raw firing strengths and the behaviour far outside.
+//!
+//! Every gradient property is named `grad_*`: `cargo xtask gradcheck --cases N` runs them with
+//! `PROPTEST_CASES=N` in release mode.
+//!
+//! **Finite differences.** Derivatives with respect to an input `x_j` use the 5-point central
+//! stencil `(8 (f(x+h) - f(x-h)) - (f(x+2h) - f(x-2h))) / (12 h)` with `h = 1e-6 · max(1, |x_j|)`;
+//! its truncation error `h⁴ f⁽⁵⁾ / 30` is far below the tolerances for the transition rates
+//! the strategies produce, so the tolerance is set by rounding. The comparison passes when
+//!
+//! `|analytic - fd| ≤ 1e-6 |fd| + 1e-6 (G + A R Y) + 1e-13 (1 + A Λ) Y / h`
+//!
+//! with `Y` the largest rule output `|β_iᵀ[r; 1]|` (1 for degrees), `G` the largest consequent
+//! slope `Σ_r |β_i[r] scale_r|` (0 for degrees), and for the partition read by `x_j`: `A` its
+//! activity `1 - max_a ω_a` (0 where one term takes all), `R` its transition rate (per unit of
+//! `x_j`: `1/σ_a + |z - c_a| / s2_a` over the terms that matter for Gaussians, the inverse of
+//! the shortest ramp for piecewise-linear terms) and `Λ` the size of the log-degrees that the
+//! normalisation combines (`(z - c_a)² / (2 s2_a)`), whose rounding the difference quotient
+//! amplifies by `1/h`. Parameters enter linearly, so their differences use `h = max(1, |θ_k|)`
+//! and only rounding limits them: `|analytic - fd| ≤ 1e-9 |fd| + 1e-13 Y_w / h`.
+//!
+//! Piecewise-linear terms are differentiable except at their breakpoints (and, in gaps of the
+//! supports, where the nearest core changes): inputs within `1e-4 · max(1, |z|)` of such a point
+//! are rejected.
+
+mod common;
+
+use common::{Place, any_near_kink, config, inputs, near_kink, partition, place, rule_base};
+use fuzzy_sets::{Consequent, Firing, Membership, Partition, RuleBase};
+use proptest::prelude::*;
+
+/// Where proptest keeps failing cases of this file.
+const REGRESSIONS: &str = "proptest-regressions/gradients.txt";
+
+/// Largest number of parameters whose partial derivative one case checks by differences.
+const PARAMS_CHECKED: usize = 24;
+
+// ---------------------------------------------------------------------------------------------
+// Reference implementation: raw degrees, every rule enumerated, normalised, summed.
+// ---------------------------------------------------------------------------------------------
+
+/// `μ(z)` written out again from the formulas in the documentation of [`Membership`].
+fn reference_degree(term: &Membership, z: f64) -> f64 {
+    let trapezoid = |left: f64, left_top: f64, right_top: f64, right: f64| {
+        if z < left || z > right {
+            0.0
+        } else if z < left_top {
+            (z - left) / (left_top - left)
+        } else if z <= right_top {
+            1.0
+        } else {
+            (right - z) / (right - right_top)
+        }
+    };
+    match *term {
+        Membership::Gaussian { center, width } => (-(z - center).powi(2) / (2.0 * width)).exp(),
+        Membership::Triangular { left, peak, right } => trapezoid(left, peak, peak, right),
+        Membership::Trapezoidal {
+            left,
+            left_top,
+            right_top,
+            right,
+        } => trapezoid(left, left_top, right_top, right),
+    }
+}
+
+/// The regressor `[scale · x[input] …; 1]` (`[1]` for singletons).
+fn reference_regressor(rule_base: &RuleBase, x: &[f64]) -> Vec<f64> {
+    let mut regressor = match rule_base.consequent() {
+        Consequent::Singleton => Vec::new(),
+        Consequent::TakagiSugeno { regressors } => {
+            regressors.iter().map(|r| r.scale * x[r.input]).collect()
+        }
+    };
+    regressor.push(1.0);
+    regressor
+}
+
+/// `β_ruleᵀ [r; 1]` for one output, reading `θ` through the documented layout
+/// `θ[(i m + o) P + r]`.
+fn rule_output(rule_base: &RuleBase, rule: usize, output: usize, regressor: &[f64]) -> f64 {
+    let width = regressor.len();
+    let start = (rule * rule_base.n_outputs() + output) * width;
+    rule_base.params()[start..start + width]
+        .iter()
+        .zip(regressor)
+        .map(|(b, r)| b * r)
+        .sum()
+}
+
+/// The terms of rule `rule`: mixed radix, first antecedent slowest.
+fn rule_terms(rule_base: &RuleBase, rule: usize) -> Vec<usize> {
+    let sizes: Vec<usize> = rule_base
+        .antecedents()
+        .iter()
+        .map(|a| a.partition.n_terms())
+        .collect();
+    let mut rest = rule;
+    let mut terms = vec![0; sizes.len()];
+    for e in (0..sizes.len()).rev() {
+        terms[e] = rest % sizes[e];
+        rest /= sizes[e];
+    }
+    terms
+}
+
+struct Reference {
+    /// Normalised degree of fulfilment of every rule, by rule index.
+    weights: Vec<f64>,
+    /// The output.
+    y: Vec<f64>,
+    /// `Σ_i ω_i |β_iᵀ[r; 1]|` per output: the size of the sum, for tolerances.
+    magnitude: Vec<f64>,
+    /// Absolute error of a weight from raw products that underflow: `1e-300 / Σ_i raw_i`
+    /// (at most `1e-100`, as the reference refuses sums below `1e-200`).
+    underflow: f64,
+}
+
+/// The rule base's output by brute force, or `None` where the raw firing strengths underflow
+/// (the reference is meant for the domain, not for far outside it).
+fn reference(rule_base: &RuleBase, x: &[f64]) -> Option<Reference> {
+    let n_rules = rule_base.n_rules();
+    let raw: Vec<f64> = (0..n_rules)
+        .map(|rule| {
+            rule_terms(rule_base, rule)
+                .iter()
+                .zip(rule_base.antecedents())
+                .map(|(&a, antecedent)| {
+                    reference_degree(&antecedent.partition.terms()[a], x[antecedent.input])
+                })
+                .product()
+        })
+        .collect();
+    let total: f64 = raw.iter().sum();
+    if total < 1e-200 {
+        return None;
+    }
+    let weights: Vec<f64> = raw.iter().map(|s| s / total).collect();
+    let regressor = reference_regressor(rule_base, x);
+    let mut y = vec![0.0; rule_base.n_outputs()];
+    let mut magnitude = vec![0.0; rule_base.n_outputs()];
+    for (rule, &w) in weights.iter().enumerate() {
+        for o in 0..rule_base.n_outputs() {
+            let local = rule_output(rule_base, rule, o, &regressor);
+            y[o] += w * local;
+            magnitude[o] += w * local.abs();
+        }
+    }
+    Some(Reference {
+        weights,
+        y,
+        magnitude,
+        underflow: 1e-300 / total,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scales for the tolerances (see the module documentation).
+// ---------------------------------------------------------------------------------------------
+
+/// Activity `A`, transition rate `R` and log-degree size `Λ` of `partition` at `z`.
+fn partition_scales(partition: &Partition, z: f64) -> (f64, f64, f64) {
+    let n = partition.n_terms();
+    let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+    partition.normalized_degrees(z, &mut w, &mut d);
+    let activity = 1.0 - w.iter().cloned().fold(0.0, f64::max);
+    if activity == 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let mut rate: f64 = 0.0;
+    let mut log_size: f64 = 1.0;
+    let mut shortest_ramp = f64::INFINITY;
+    for (term, &weight) in partition.terms().iter().zip(&w) {
+        match *term {
+            Membership::Gaussian { center, width } => {
+                if weight > 1e-15 {
+                    let distance = (z - center).abs();
+                    rate = rate.max(1.0 / width.sqrt() + distance / width);
+                    log_size = log_size.max(distance * distance / (2.0 * width));
+                }
+            }
+            Membership::Triangular { left, peak, right } => {
+                for length in [peak - left, right - peak] {
+                    if length > 0.0 {
+                        shortest_ramp = shortest_ramp.min(length);
+                    }
+                }
+            }
+            Membership::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            } => {
+                for length in [left_top - left, right - right_top] {
+                    if length > 0.0 {
+                        shortest_ramp = shortest_ramp.min(length);
+                    }
+                }
+            }
+        }
+    }
+    (activity, rate.max(1.0 / shortest_ramp), log_size)
+}
+
+/// Finite-difference step for an input at `x`.
+fn input_step(x: f64) -> f64 {
+    1e-6 * x.abs().max(1.0)
+}
+
+/// 5-point central difference of `f` at `x` with step `h`, for every component of `f`.
+fn central_difference(
+    x: f64,
+    h: f64,
+    mut f: impl FnMut(f64, &mut [f64]),
+    out: &mut [f64],
+) -> Vec<f64> {
+    let n = out.len();
+    let mut values = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    for (v, offset) in values.iter_mut().zip([h, -h, 2.0 * h, -2.0 * h]) {
+        f(x + offset, out);
+        v.copy_from_slice(out);
+    }
+    (0..n)
+        .map(|k| (8.0 * (values[0][k] - values[1][k]) - (values[2][k] - values[3][k])) / (12.0 * h))
+        .collect()
+}
+
+/// Per output: the largest rule output `Y_o` and the largest consequent slope `G_o`.
+fn output_scales(rule_base: &RuleBase, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let regressor = reference_regressor(rule_base, x);
+    let scales: Vec<f64> = match rule_base.consequent() {
+        Consequent::Singleton => Vec::new(),
+        Consequent::TakagiSugeno { regressors } => regressors.iter().map(|r| r.scale).collect(),
+    };
+    let m = rule_base.n_outputs();
+    let (mut largest_output, mut largest_slope) = (vec![0.0f64; m], vec![0.0f64; m]);
+    for rule in 0..rule_base.n_rules() {
+        for o in 0..m {
+            largest_output[o] =
+                largest_output[o].max(rule_output(rule_base, rule, o, &regressor).abs());
+            let start = rule_base.param_index(rule, o, 0);
+            let slope: f64 = scales
+                .iter()
+                .zip(&rule_base.params()[start..])
+                .map(|(s, b)| (s * b).abs())
+                .sum();
+            largest_slope[o] = largest_slope[o].max(slope);
+        }
+    }
+    (largest_output, largest_slope)
+}
+
+fn evaluate(rule_base: &RuleBase, x: &[f64]) -> (Firing, Vec<f64>) {
+    let mut firing = rule_base.new_firing();
+    let mut y = vec![0.0; rule_base.n_outputs()];
+    rule_base.evaluate(x, &mut firing, &mut y);
+    (firing, y)
+}
+
+/// `Σ_k ω_k Σ_r β_k[r, o] scale_r [input_r = j]` from the firing's weights: the consequent part
+/// of the Jacobian, computed here independently of the crate.
+fn reference_consequent_jacobian(rule_base: &RuleBase, firing: &Firing) -> Vec<f64> {
+    let n = rule_base.n_inputs();
+    let mut jac = vec![0.0; rule_base.n_outputs() * n];
+    if let Consequent::TakagiSugeno { regressors } = rule_base.consequent() {
+        for (&rule, &weight) in firing.rules().iter().zip(firing.weights()) {
+            for o in 0..rule_base.n_outputs() {
+                for (r, regressor) in regressors.iter().enumerate() {
+                    let beta = rule_base.params()[rule_base.param_index(rule, o, r)];
+                    jac[o * n + regressor.input] += weight * beta * regressor.scale;
+                }
+            }
+        }
+    }
+    jac
+}
+
+/// An input vector with no antecedent input near a kink, or a rejection.
+macro_rules! smooth_inputs {
+    ($rule_base:expr, $places:expr) => {{
+        let x = inputs(&$rule_base, &$places);
+        prop_assume!(!any_near_kink(&$rule_base, &x));
+        x
+    }};
+}
+
+fn places() -> impl Strategy<Value = Vec<Place>> {
+    prop::collection::vec(place(), 5)
+}
+
+fn output_weights() -> impl Strategy<Value = Vec<f64>> {
+    prop::collection::vec(-2.0..2.0f64, 9)
+}
+
+proptest! {
+    #![proptest_config(config(128, REGRESSIONS))]
+
+    /// (a) `∂(wᵀy)/∂θ` from `param_gradient` against central differences on the parameters
+    /// (all of them, or a random sample of [`PARAMS_CHECKED`]), and against the reference
+    /// `w_o ω_i r_r` inside the domain.
+    #[test]
+    fn grad_param_gradient_matches_differences(
+        rule_base in rule_base(),
+        places in places(),
+        weights in output_weights(),
+        sample in prop::collection::vec(any::<prop::sample::Index>(), PARAMS_CHECKED),
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let w = &weights[..rule_base.n_outputs()];
+        let (firing, y) = evaluate(&rule_base, &x);
+        let mut grad = vec![0.0; rule_base.n_params()];
+        rule_base.param_gradient(&firing, w, &mut grad);
+        let weighted = |y: &[f64]| y.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
+        let y_size: f64 = y.iter().zip(w).map(|(a, b)| (a * b).abs()).sum::<f64>()
+            + output_scales(&rule_base, &x).0.iter().zip(w).map(|(a, b)| (a * b).abs()).sum::<f64>();
+        let indices: Vec<usize> = if rule_base.n_params() <= PARAMS_CHECKED {
+            (0..rule_base.n_params()).collect()
+        } else {
+            sample.iter().map(|s| s.index(rule_base.n_params())).collect()
+        };
+        let mut shifted = rule_base.clone();
+        let mut firing_shifted = shifted.new_firing();
+        let mut y_shifted = vec![0.0; rule_base.n_outputs()];
+        for k in indices {
+            let theta = rule_base.params()[k];
+            let h = theta.abs().max(1.0);
+            let mut at = |value: f64| {
+                shifted.params_mut()[k] = value;
+                shifted.evaluate(&x, &mut firing_shifted, &mut y_shifted);
+                weighted(&y_shifted)
+            };
+            let fd = (at(theta + h) - at(theta - h)) / (2.0 * h);
+            shifted.params_mut()[k] = theta;
+            let tolerance = 1e-9 * fd.abs() + 1e-13 * y_size / h;
+            prop_assert!(
+                (grad[k] - fd).abs() <= tolerance,
+                "θ[{}]: analytic {:e}, differences {:e}, tolerance {:e}", k, grad[k], fd, tolerance
+            );
+        }
+        if let Some(reference) = reference(&rule_base, &x) {
+            let regressor = reference_regressor(&rule_base, &x);
+            for rule in 0..rule_base.n_rules() {
+                for (o, w_o) in w.iter().enumerate() {
+                    for (r, r_value) in regressor.iter().enumerate() {
+                        let expected = w_o * reference.weights[rule] * r_value;
+                        let got = grad[rule_base.param_index(rule, o, r)];
+                        prop_assert!(
+                            (got - expected).abs()
+                                <= 1e-11 * expected.abs() + reference.underflow * (w_o * r_value).abs(),
+                            "rule {} output {} regressor {}: {:e} vs reference {:e}",
+                            rule, o, r, got, expected
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// (b) The features of `add_features` are `∂y_o/∂θ` placed at `(i m + o) P + r`, shared by
+    /// all outputs, and `add_features` accumulates `scale · φ`.
+    #[test]
+    fn grad_features_are_the_param_gradient_of_each_output(
+        rule_base in rule_base(),
+        places in places(),
+        scale in -3.0..3.0f64,
+        start in -1.0..1.0f64,
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let (firing, _) = evaluate(&rule_base, &x);
+        let mut features = vec![0.0; rule_base.n_features()];
+        rule_base.add_features(&firing, 1.0, &mut features);
+        let width = rule_base.regressor_len();
+        let mut grad = vec![0.0; rule_base.n_params()];
+        for o in 0..rule_base.n_outputs() {
+            let mut unit = vec![0.0; rule_base.n_outputs()];
+            unit[o] = 1.0;
+            rule_base.param_gradient(&firing, &unit, &mut grad);
+            for rule in 0..rule_base.n_rules() {
+                for other in 0..rule_base.n_outputs() {
+                    for r in 0..width {
+                        let g = grad[rule_base.param_index(rule, other, r)];
+                        let expected = if other == o { features[rule * width + r] } else { 0.0 };
+                        prop_assert_eq!(g, expected, "rule {} output {}/{} regressor {}", rule, other, o, r);
+                    }
+                }
+            }
+        }
+        let initial: Vec<f64> = (0..features.len()).map(|k| start + k as f64 * 0.25).collect();
+        let mut accumulated = initial.clone();
+        rule_base.add_features(&firing, scale, &mut accumulated);
+        for ((after, before), phi) in accumulated.iter().zip(&initial).zip(&features) {
+            let expected = before + scale * phi;
+            prop_assert!(
+                (after - expected).abs() <= 4.0 * f64::EPSILON * (before.abs() + (scale * phi).abs()),
+                "{:e} + {:e} · {:e} gave {:e}", before, scale, phi, after
+            );
+        }
+    }
+
+    /// (c) `update_params(w, step)` is `θ + step · param_gradient(w)` up to one rounding of
+    /// each sum.
+    #[test]
+    fn grad_update_params_is_a_gradient_step(
+        rule_base in rule_base(),
+        places in places(),
+        weights in output_weights(),
+        step in -2.0..2.0f64,
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let w = &weights[..rule_base.n_outputs()];
+        let (firing, _) = evaluate(&rule_base, &x);
+        let mut grad = vec![0.0; rule_base.n_params()];
+        rule_base.param_gradient(&firing, w, &mut grad);
+        let mut updated = rule_base.clone();
+        updated.update_params(&firing, w, step);
+        for (k, ((new, old), g)) in updated.params().iter().zip(rule_base.params()).zip(&grad).enumerate() {
+            let expected = old + step * g;
+            prop_assert!(
+                (new - expected).abs() <= 4.0 * f64::EPSILON * (old.abs() + (step * g).abs()),
+                "θ[{}]: {:e} + {:e} · {:e} gave {:e}", k, old, step, g, new
+            );
+        }
+    }
+
+    /// (d) The Jacobian `∂y/∂x` against central differences on every input, with the tolerance
+    /// of the module documentation.
+    #[test]
+    fn grad_jacobian_matches_differences(rule_base in rule_base(), places in places()) {
+        let x = smooth_inputs!(rule_base, places);
+        let (n, m) = (rule_base.n_inputs(), rule_base.n_outputs());
+        let (firing, _) = evaluate(&rule_base, &x);
+        let mut jac = vec![0.0; m * n];
+        rule_base.jacobian(&firing, &mut jac);
+        prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
+        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
+        // The one-pass variant gives the same output and Jacobian up to summation order.
+        let (mut y_fused, mut jac_fused) = (vec![0.0; m], vec![0.0; m * n]);
+        rule_base.output_and_jacobian(&firing, &mut y_fused, &mut jac_fused);
+        let mut y_plain = vec![0.0; m];
+        rule_base.output(&firing, &mut y_plain);
+        for o in 0..m {
+            let scale = largest_output[o] * (1.0 + largest_slope[o]);
+            prop_assert!((y_fused[o] - y_plain[o]).abs() <= 1e-13 * largest_output[o]);
+            for j in 0..n {
+                let k = o * n + j;
+                prop_assert!(
+                    (jac_fused[k] - jac[k]).abs() <= 1e-12 * (jac[k].abs() + scale),
+                    "∂y_{}/∂x_{}: output_and_jacobian {:e}, jacobian {:e}", o, j, jac_fused[k], jac[k]
+                );
+            }
+        }
+        let mut moved = x.clone();
+        let mut firing_moved = rule_base.new_firing();
+        let mut y = vec![0.0; m];
+        for j in 0..n {
+            let h = input_step(x[j]);
+            let fd = central_difference(x[j], h, |value, out| {
+                moved[j] = value;
+                rule_base.evaluate(&moved, &mut firing_moved, out);
+            }, &mut y);
+            moved[j] = x[j];
+            let (activity, rate, log_size) = rule_base
+                .antecedents()
+                .iter()
+                .find(|a| a.input == j)
+                .map_or((0.0, 0.0, 0.0), |a| partition_scales(&a.partition, x[j]));
+            for o in 0..m {
+                let analytic = jac[o * n + j];
+                let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
+                let tolerance = 1e-6 * fd[o].abs()
+                    + 1e-6 * (largest_slope[o] + activity * rate * largest_output[o])
+                    + 1e-13 * rounding * largest_output[o] / h;
+                prop_assert!(
+                    (analytic - fd[o]).abs() <= tolerance,
+                    "∂y_{}/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
+                    o, j, x, analytic, fd[o], tolerance
+                );
+            }
+        }
+    }
+
+    /// (e) `consequent_jacobian` is the consequent part computed independently, and equals the
+    /// full Jacobian when every partition is a single Gaussian (degree exactly 1, derivative
+    /// exactly 0; a single piecewise-linear term gives `μ · (1/μ)`, 1 up to rounding).
+    #[test]
+    fn grad_consequent_jacobian_is_the_consequent_part(
+        rule_base in rule_base(),
+        places in places(),
+    ) {
+        let x = inputs(&rule_base, &places);
+        let (n, m) = (rule_base.n_inputs(), rule_base.n_outputs());
+        let (firing, _) = evaluate(&rule_base, &x);
+        let mut consequent = vec![0.0; m * n];
+        rule_base.consequent_jacobian(&firing, &mut consequent);
+        let expected = reference_consequent_jacobian(&rule_base, &firing);
+        let (_, largest_slope) = output_scales(&rule_base, &x);
+        for (k, (got, want)) in consequent.iter().zip(&expected).enumerate() {
+            prop_assert!(
+                (got - want).abs() <= 1e-13 * largest_slope[k / n],
+                "entry {}: {:e} vs {:e}", k, got, want
+            );
+        }
+        let mut full = vec![0.0; m * n];
+        rule_base.jacobian(&firing, &mut full);
+        let constant = rule_base.antecedents().iter().all(|a| {
+            matches!(a.partition.terms(), [Membership::Gaussian { .. }])
+        });
+        if constant {
+            prop_assert_eq!(full, consequent);
+        }
+    }
+
+    /// (f) Normalised degrees: finite, summing to 1 everywhere; equal to the normalised raw
+    /// degrees where those do not underflow; derivatives against central differences.
+    #[test]
+    fn grad_normalized_degrees_match_differences(partition in partition(), place in place()) {
+        let z = common::resolve(place, Some(&partition));
+        prop_assume!(!near_kink(&partition, z));
+        let n = partition.n_terms();
+        let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+        partition.normalized_degrees(z, &mut w, &mut d);
+        prop_assert!(w.iter().chain(&d).all(|v| v.is_finite()), "z = {:e}: {:?} {:?}", z, w, d);
+        prop_assert!(w.iter().all(|&v| v >= 0.0));
+        let sum: f64 = w.iter().sum();
+        prop_assert!((sum - 1.0).abs() <= 1e-14, "z = {:e}: sum {}", z, sum);
+        let raw: Vec<f64> = partition.terms().iter().map(|t| reference_degree(t, z)).collect();
+        let raw_sum: f64 = raw.iter().sum();
+        if raw_sum >= 1e-200 {
+            for (a, (got, r)) in w.iter().zip(&raw).enumerate() {
+                let expected = r / raw_sum;
+                prop_assert!(
+                    (got - expected).abs() <= 1e-11 * expected + 1e-300 / raw_sum,
+                    "z = {:e}, term {}: {:e} vs reference {:e}", z, a, got, expected
+                );
+            }
+        }
+        let h = input_step(z);
+        let (mut w_moved, mut d_moved) = (vec![0.0; n], vec![0.0; n]);
+        let fd = central_difference(z, h, |value, out| {
+            partition.normalized_degrees(value, out, &mut d_moved);
+        }, &mut w_moved);
+        let (activity, rate, log_size) = partition_scales(&partition, z);
+        let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
+        for (a, (analytic, numeric)) in d.iter().zip(&fd).enumerate() {
+            let tolerance = 1e-6 * numeric.abs() + 1e-6 * activity * rate + 1e-13 * rounding / h;
+            prop_assert!(
+                (analytic - numeric).abs() <= tolerance,
+                "z = {:e}, dω_{}/dz: analytic {:e}, differences {:e}, tolerance {:e}",
+                z, a, analytic, numeric, tolerance
+            );
+        }
+    }
+}
+
+/// Index of the term that should take all far out in the direction of `z`: the one whose core
+/// lies furthest that way, among the widest terms for Gaussians.
+fn far_winner(partition: &Partition, z: f64) -> usize {
+    let widest = partition
+        .terms()
+        .iter()
+        .map(|t| match *t {
+            Membership::Gaussian { width, .. } => width,
+            _ => 0.0,
+        })
+        .fold(0.0, f64::max);
+    let mut best = None;
+    for (a, term) in partition.terms().iter().enumerate() {
+        let position = match *term {
+            Membership::Gaussian { center, width } if width == widest => center,
+            Membership::Gaussian { .. } => continue,
+            Membership::Triangular { peak, .. } => peak,
+            Membership::Trapezoidal {
+                left_top,
+                right_top,
+                ..
+            } => {
+                if z > 0.0 {
+                    right_top
+                } else {
+                    left_top
+                }
+            }
+        };
+        let better = match best {
+            None => true,
+            Some((_, p)) => {
+                if z > 0.0 {
+                    position > p
+                } else {
+                    position < p
+                }
+            }
+        };
+        if better {
+            best = Some((a, position));
+        }
+    }
+    best.expect("a partition has a term").0
+}
+
+proptest! {
+    #![proptest_config(config(256, REGRESSIONS))]
+
+    /// Far outside, the normalised degrees are one-hot on the outermost term in the direction
+    /// of the input (among the widest, for Gaussians of different widths; with equal widths that
+    /// is the nearest centre), with zero derivatives: the edge rules extend as constants.
+    #[test]
+    fn far_outside_the_outermost_term_takes_all(
+        partition in partition(),
+        negative in any::<bool>(),
+        exponent in 4.0..300.0f64,
+    ) {
+        let magnitude = 10f64.powf(exponent);
+        let z = if negative { -magnitude } else { magnitude };
+        let equal_widths = partition.terms().windows(2).all(|p| match (p[0], p[1]) {
+            (Membership::Gaussian { width: a, .. }, Membership::Gaussian { width: b, .. }) => a == b,
+            _ => true,
+        });
+        // Gaussians of different widths cross over where the widest overtakes the nearest,
+        // which for nearly equal widths lies far out.
+        prop_assume!(equal_widths || exponent >= 20.0);
+        let n = partition.n_terms();
+        let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+        partition.normalized_degrees(z, &mut w, &mut d);
+        let winner = far_winner(&partition, z);
+        let mut expected = vec![0.0; n];
+        expected[winner] = 1.0;
+        prop_assert_eq!(&w, &expected, "z = {:e}", z);
+        prop_assert!(d.iter().all(|v| v.abs() < 1e-12), "z = {:e}: {:?}", z, d);
+    }
+
+    /// The output equals the brute-force reference inside the domain (where the raw firing
+    /// strengths do not underflow), and is finite everywhere.
+    #[test]
+    fn output_matches_the_reference(rule_base in rule_base(), places in places()) {
+        let x = inputs(&rule_base, &places);
+        let (firing, y) = evaluate(&rule_base, &x);
+        prop_assert!(y.iter().all(|v| v.is_finite()), "x = {:?}: {:?}", x, y);
+        let weight_sum: f64 = firing.weights().iter().sum();
+        prop_assert!((weight_sum - 1.0).abs() <= 1e-13, "x = {:?}: Σω = {}", x, weight_sum);
+        if let Some(reference) = reference(&rule_base, &x) {
+            let (largest_output, _) = output_scales(&rule_base, &x);
+            for o in 0..rule_base.n_outputs() {
+                prop_assert!(
+                    (y[o] - reference.y[o]).abs()
+                        <= 1e-11 * reference.magnitude[o] + reference.underflow * largest_output[o],
+                    "x = {:?}, output {}: {:e} vs reference {:e}", x, o, y[o], reference.y[o]
+                );
+            }
+        }
+    }
+
+    /// (g) `fire_pruned` with tolerance `t` keeps a subset of the rules, and with
+    /// `ε = Σ_e N_e · t < 1` its output is within the documented `2 ε / (1 - ε) · max_i |β_iᵀ[r; 1]|`
+    /// of the exact one (for larger `ε`, within `max_i |β_iᵀ[r; 1]|` of 0: a sub-convex
+    /// combination). Its Jacobian is finite.
+    #[test]
+    fn pruned_output_is_within_the_documented_bound(
+        rule_base in rule_base(),
+        places in places(),
+        exponent in -12.0..0.5f64,
+    ) {
+        let tolerance = 10f64.powf(exponent);
+        let x = inputs(&rule_base, &places);
+        let (exact, y) = evaluate(&rule_base, &x);
+        let mut pruned = rule_base.new_firing();
+        rule_base.fire_pruned(&x, tolerance, &mut pruned);
+        let m = rule_base.n_outputs();
+        let mut y_pruned = vec![0.0; m];
+        rule_base.output(&pruned, &mut y_pruned);
+        prop_assert!(!pruned.rules().is_empty());
+        for rule in pruned.rules() {
+            prop_assert!(exact.rules().contains(rule), "rule {} is not a rule", rule);
+        }
+        let weight_sum: f64 = pruned.weights().iter().sum();
+        prop_assert!(weight_sum <= 1.0 + 1e-13, "Σω = {}", weight_sum);
+        let (largest_output, _) = output_scales(&rule_base, &x);
+        let terms: usize = rule_base.antecedents().iter().map(|a| a.partition.n_terms()).sum();
+        let epsilon = terms as f64 * tolerance;
+        for o in 0..m {
+            let (error, bound) = if epsilon < 1.0 {
+                ((y_pruned[o] - y[o]).abs(), 2.0 * epsilon / (1.0 - epsilon) * largest_output[o])
+            } else {
+                (y_pruned[o].abs(), largest_output[o])
+            };
+            prop_assert!(
+                error <= bound * (1.0 + 1e-12) + 1e-300,
+                "output {}: pruned {:e}, exact {:e}, ε = {:e}, bound {:e}",
+                o, y_pruned[o], y[o], epsilon, bound
+            );
+        }
+        let mut jac = vec![0.0; m * rule_base.n_inputs()];
+        rule_base.jacobian(&pruned, &mut jac);
+        prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
+    }
+
+    /// (h) The raw firing strengths, normalised, are the weights of the firing buffer wherever
+    /// their sum does not underflow.
+    #[test]
+    fn normalised_firing_strengths_are_the_weights(rule_base in rule_base(), places in places()) {
+        let x = inputs(&rule_base, &places);
+        let mut firing = rule_base.new_firing();
+        let mut strengths = vec![0.0; rule_base.n_rules()];
+        rule_base.firing_strengths(&x, &mut firing, &mut strengths);
+        prop_assert!(strengths.iter().all(|s| (0.0..=1.0).contains(s)));
+        let total: f64 = strengths.iter().sum();
+        rule_base.fire(&x, &mut firing);
+        if total >= 1e-200 {
+            prop_assert_eq!(firing.rules().len(), rule_base.n_rules());
+            for (&rule, &weight) in firing.rules().iter().zip(firing.weights()) {
+                let expected = strengths[rule] / total;
+                prop_assert!(
+                    (weight - expected).abs() <= 1e-11 * expected + 1e-300 / total,
+                    "rule {}: weight {:e}, normalised strength {:e}", rule, weight, expected
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn single_term_partitions_have_constant_degrees() {
+    let rule_base = {
+        let antecedents = vec![
+            fuzzy_sets::Antecedent {
+                input: 1,
+                partition: Partition::gaussian_equidistant(-1.0, 1.0, 1, 0.3).unwrap(),
+            },
+            fuzzy_sets::Antecedent {
+                input: 0,
+                partition: Partition::triangular_equidistant(0.0, 2.0, 1).unwrap(),
+            },
+        ];
+        let consequent = Consequent::TakagiSugeno {
+            regressors: vec![
+                fuzzy_sets::Regressor::raw(0),
+                fuzzy_sets::Regressor {
+                    input: 1,
+                    scale: -2.5,
+                },
+            ],
+        };
+        let mut rule_base = RuleBase::new(2, antecedents, consequent, 2).unwrap();
+        rule_base
+            .params_mut()
+            .copy_from_slice(&[0.5, -1.0, 2.0, 3.0, 0.25, -0.75]);
+        rule_base
+    };
+    let (firing, y) = evaluate(&rule_base, &[0.3, 7.0]);
+    assert_eq!(firing.weights(), &[1.0]);
+    assert_eq!(
+        y,
+        vec![
+            0.5 * 0.3 - 1.0 * -2.5 * 7.0 + 2.0,
+            3.0 * 0.3 + 0.25 * -17.5 - 0.75
+        ]
+    );
+    let (mut full, mut consequent) = ([0.0; 4], [0.0; 4]);
+    rule_base.jacobian(&firing, &mut full);
+    rule_base.consequent_jacobian(&firing, &mut consequent);
+    assert_eq!(full, consequent);
+    assert_eq!(full, [0.5, 2.5, 3.0, 0.25 * -2.5]);
+}
