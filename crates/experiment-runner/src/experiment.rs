@@ -105,6 +105,18 @@ pub fn config_digest(setup: &Setup) -> Result<String, RunnerError> {
     Ok(format!("{hash:016x}"))
 }
 
+/// The trials completed at each greedy evaluation of an experiment that completed
+/// `completed` trials: 0, every `eval_interval`, and the last trial of a full experiment
+/// (the schedule [`run_experiment`] follows).
+pub fn greedy_schedule(setup: &Setup, completed: usize) -> Vec<usize> {
+    let settings = &setup.config().experiment;
+    (0..=completed)
+        .filter(|&after| {
+            after == 0 || after % settings.eval_interval == 0 || after == settings.trials
+        })
+        .collect()
+}
+
 /// One learning trial of Algorithm 1: from the initial state, the PD plus the learner's
 /// compensation (with exploration) through the saturation, the learner updated after every
 /// sample with what of its compensation actually reached the plant. Returns the trial's

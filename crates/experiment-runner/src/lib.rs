@@ -19,10 +19,11 @@
 //! ```
 //! use experiment_runner::{ControllerKind, ExperimentConfig, Setup, trial_reward};
 //!
-//! let setup = Setup::new(ExperimentConfig::paper()).unwrap();
+//! let setup = Setup::new(ExperimentConfig::paper())?;
 //! // One 1.8 s trial of the PD alone from the hanging position to phi_r = 1 rad.
-//! let reward = trial_reward(&setup, ControllerKind::Pd, None, 1.0).unwrap();
+//! let reward = trial_reward(&setup, ControllerKind::Pd, None, 1.0)?;
 //! assert!(reward > 0.0 && reward < 60.0);
+//! # Ok::<(), experiment_runner::RunnerError>(())
 //! ```
 
 mod analysis;
@@ -51,8 +52,8 @@ pub use config::{
 };
 pub use error::RunnerError;
 pub use experiment::{
-    Divergence, ExperimentOutcome, ExperimentRecord, GreedyEvaluation, config_digest, learner_seed,
-    reference_sequence, run_experiment,
+    Divergence, ExperimentOutcome, ExperimentRecord, GreedyEvaluation, config_digest,
+    greedy_schedule, learner_seed, reference_sequence, run_experiment,
 };
 pub use output::{step_responses_csv, trials_csv, write_atomic};
 pub use report::{differences_from_paper, render as render_report};

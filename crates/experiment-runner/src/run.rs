@@ -10,7 +10,9 @@ use mlac_core::{Compensator, Learner};
 use rayon::prelude::*;
 
 use crate::analysis::{Summary, analyse};
-use crate::experiment::{ExperimentOutcome, ExperimentRecord, config_digest, run_experiment};
+use crate::experiment::{
+    ExperimentOutcome, ExperimentRecord, config_digest, greedy_schedule, run_experiment,
+};
 use crate::output::{step_responses_csv, to_json, trials_csv, write_atomic};
 use crate::{Observer, RunnerError, Setup, plots, report};
 
@@ -106,8 +108,68 @@ fn discard_experiment_files(out: &Path) -> Result<(), RunnerError> {
     Ok(())
 }
 
+/// Checks that a record has the shape this setup produces (a hand-edited or foreign file
+/// must not reach the analysis, which indexes by trial and reference).
+fn check_record_shape(setup: &Setup, record: &ExperimentRecord) -> Result<(), String> {
+    let settings = &setup.config().experiment;
+    let trials = settings.trials;
+    if record.references.len() != trials || record.pd_rewards.len() != trials {
+        return Err(format!(
+            "holds {} references and {} PD rewards, expected {trials} of each",
+            record.references.len(),
+            record.pd_rewards.len()
+        ));
+    }
+    let completed = match &record.divergence {
+        Some(divergence) if (1..=trials).contains(&divergence.trial) => divergence.trial - 1,
+        Some(divergence) => {
+            return Err(format!(
+                "diverged in trial {}, outside 1..={trials}",
+                divergence.trial
+            ));
+        }
+        None => trials,
+    };
+    if record.mlac_rewards.len() != completed {
+        return Err(format!(
+            "holds {} MLAC rewards, expected {completed}",
+            record.mlac_rewards.len()
+        ));
+    }
+    if record.divergence.is_none() != record.compensator.is_some() {
+        return Err("must hold a compensator exactly when it did not diverge".to_owned());
+    }
+    let schedule = greedy_schedule(setup, completed);
+    let after: Vec<usize> = record
+        .greedy
+        .iter()
+        .map(|evaluation| evaluation.after_trials)
+        .collect();
+    if after != schedule {
+        return Err(format!(
+            "greedy evaluations after trials {after:?}, expected {schedule:?}"
+        ));
+    }
+    let n_references = settings.greedy_references.len();
+    if record
+        .greedy
+        .iter()
+        .any(|evaluation| evaluation.rewards.len() != n_references)
+    {
+        return Err(format!(
+            "greedy evaluations must hold {n_references} rewards each"
+        ));
+    }
+    Ok(())
+}
+
 /// Reads a finished experiment and checks that it belongs to this configuration.
-fn load_record(path: &Path, index: usize, digest: &str) -> Result<ExperimentRecord, RunnerError> {
+fn load_record(
+    setup: &Setup,
+    path: &Path,
+    index: usize,
+    digest: &str,
+) -> Result<ExperimentRecord, RunnerError> {
     let resume_error = |reason: String| RunnerError::Resume {
         path: path.to_path_buf(),
         reason,
@@ -127,6 +189,7 @@ fn load_record(path: &Path, index: usize, digest: &str) -> Result<ExperimentReco
             record.config_digest
         )));
     }
+    check_record_shape(setup, &record).map_err(resume_error)?;
     Ok(record)
 }
 
@@ -155,7 +218,7 @@ fn run_set(
     for index in 0..experiments {
         let path = experiment_path(out, index);
         if options.resume && path.exists() {
-            load_record(&path, index, &digest)?;
+            load_record(setup, &path, index, &digest)?;
             observer.experiment_resumed(index);
             resumed += 1;
         } else {
@@ -190,7 +253,7 @@ fn run_set(
     // Every record is read back from disk, so that a resumed run and an uninterrupted one
     // analyse exactly the same values.
     let records = (0..experiments)
-        .map(|index| load_record(&experiment_path(out, index), index, &digest))
+        .map(|index| load_record(setup, &experiment_path(out, index), index, &digest))
         .collect::<Result<Vec<_>, _>>()?;
     Ok((records, resumed))
 }

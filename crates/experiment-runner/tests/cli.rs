@@ -621,4 +621,34 @@ fn a_killed_run_resumes_to_identical_outputs() {
         "{}",
         stderr(&refused)
     );
+
+    // A hand-edited experiment file is refused too, not analysed.
+    let path = experiment_path(&whole, 1);
+    let mut record: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    record["mlac_rewards"].as_array_mut().unwrap().pop();
+    std::fs::write(&path, serde_json::to_vec(&record).unwrap()).unwrap();
+    let resume_whole = [
+        "reproduce",
+        "--config",
+        config,
+        "--resume",
+        "--out",
+        whole.to_str().unwrap(),
+    ];
+    let refused = mlac(&resume_whole);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("holds 7 MLAC rewards, expected 8"),
+        "{}",
+        stderr(&refused)
+    );
+    std::fs::write(&path, b"{\"index\": 1").unwrap();
+    let refused = mlac(&resume_whole);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("not a valid experiment file"),
+        "{}",
+        stderr(&refused)
+    );
 }
