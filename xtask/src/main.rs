@@ -12,6 +12,7 @@
 
 use std::env;
 use std::ffi::OsString;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
@@ -232,12 +233,42 @@ fn gradcheck(args: &[OsString]) -> Result<ExitCode> {
         "gradcheck: PROPTEST_CASES={cases} cargo test --release -p {} grad_",
         GRADIENT_CRATES.join(" -p ")
     );
-    let status = command.status().context("could not start cargo test")?;
-    Ok(exit_code_of(if status.success() {
-        Some(0)
-    } else {
-        status.code().or(Some(1))
-    }))
+    // cargo test's stdout is echoed line by line and its `N passed` counts summed, so that a
+    // filter matching no test at all is reported instead of passing silently.
+    let mut child = command
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("could not start cargo test")?;
+    let stdout = child.stdout.take().context("cargo test has no stdout")?;
+    let mut passed = 0_u64;
+    for line in BufReader::new(stdout).lines() {
+        let line = line.context("could not read cargo test's output")?;
+        println!("{line}");
+        if let Some(rest) = line.strip_prefix("test result: ") {
+            passed += rest
+                .split("; ")
+                .find_map(|part| {
+                    part.trim_start_matches("ok. ")
+                        .trim_start_matches("FAILED. ")
+                        .strip_suffix(" passed")
+                })
+                .and_then(|count| count.parse::<u64>().ok())
+                .unwrap_or(0);
+        }
+    }
+    let status = child.wait().context("cargo test did not finish")?;
+    if !status.success() {
+        return Ok(exit_code_of(status.code().or(Some(1))));
+    }
+    if passed == 0 {
+        eprintln!(
+            "gradcheck: no gradient property ran (no test named grad_* in {})",
+            GRADIENT_CRATES.join(", ")
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    println!("gradcheck: {passed} gradient properties passed with {cases} cases each");
+    Ok(ExitCode::SUCCESS)
 }
 
 fn exit_code_of(code: Option<i32>) -> ExitCode {
