@@ -175,22 +175,28 @@ impl ExperimentConfig {
         Self::parse(&text, format).map_err(|error| file_error(error.to_string()))
     }
 
-    /// Parses a configuration document (not yet range-checked). A parse error names the
-    /// section it lies in (`plant`, `nominal`, `learner`, `experiment`) where one can be
-    /// found, and serde's message names the field.
+    /// Parses a configuration document (not yet range-checked). A parse error names the full
+    /// path of the field it lies in (e.g. `learner.critic.phi`: unknown field `n_term`).
     pub fn parse(text: &str, format: ConfigFormat) -> Result<Self, RunnerError> {
         if text.trim().is_empty() {
             return Err(RunnerError::config("(document)", "is empty"));
         }
         match format {
-            ConfigFormat::Json => serde_json::from_str(text).map_err(|error| {
-                let field = json_error_section(text).unwrap_or_else(|| "(document)".to_owned());
-                RunnerError::config(field, error.to_string())
-            }),
-            ConfigFormat::Toml => toml::from_str(text).map_err(|error| {
-                let field = toml_error_section(text).unwrap_or_else(|| "(document)".to_owned());
-                RunnerError::config(field, error.to_string().trim_end().to_owned())
-            }),
+            ConfigFormat::Json => {
+                let mut deserializer = serde_json::Deserializer::from_str(text);
+                let config =
+                    serde_path_to_error::deserialize(&mut deserializer).map_err(path_error)?;
+                deserializer
+                    .end()
+                    .map_err(|error| RunnerError::config("(document)", error.to_string()))?;
+                Ok(config)
+            }
+            ConfigFormat::Toml => {
+                let deserializer = toml::Deserializer::parse(text).map_err(|error| {
+                    RunnerError::config("(document)", error.to_string().trim_end().to_owned())
+                })?;
+                serde_path_to_error::deserialize(deserializer).map_err(path_error)
+            }
         }
     }
 
@@ -216,47 +222,15 @@ impl ExperimentConfig {
     }
 }
 
-/// The first top-level section of a syntactically valid JSON document that does not
-/// deserialise into its type.
-fn json_error_section(text: &str) -> Option<String> {
-    let value: serde_json::Value = serde_json::from_str(text).ok()?;
-    let object = value.as_object()?;
-    let section = |name: &str| object.get(name).cloned();
-    first_bad_section(
-        section("plant").map(|v| serde_json::from_value::<PlantConfig>(v).is_err()),
-        section("nominal").map(|v| serde_json::from_value::<NominalConfig>(v).is_err()),
-        section("learner").map(|v| serde_json::from_value::<LearnerConfig>(v).is_err()),
-        section("experiment").map(|v| serde_json::from_value::<ExperimentSettings>(v).is_err()),
-    )
-}
-
-/// As [`json_error_section`], for TOML.
-fn toml_error_section(text: &str) -> Option<String> {
-    let table: toml::Table = toml::from_str(text).ok()?;
-    let section = |name: &str| table.get(name).cloned();
-    first_bad_section(
-        section("plant").map(|v| v.try_into::<PlantConfig>().is_err()),
-        section("nominal").map(|v| v.try_into::<NominalConfig>().is_err()),
-        section("learner").map(|v| v.try_into::<LearnerConfig>().is_err()),
-        section("experiment").map(|v| v.try_into::<ExperimentSettings>().is_err()),
-    )
-}
-
-fn first_bad_section(
-    plant: Option<bool>,
-    nominal: Option<bool>,
-    learner: Option<bool>,
-    experiment: Option<bool>,
-) -> Option<String> {
-    [
-        ("plant", plant),
-        ("nominal", nominal),
-        ("learner", learner),
-        ("experiment", experiment),
-    ]
-    .into_iter()
-    .find(|(_, bad)| *bad == Some(true))
-    .map(|(name, _)| name.to_owned())
+/// A deserialisation error with the path of the field where it happened.
+fn path_error<E: std::fmt::Display>(error: serde_path_to_error::Error<E>) -> RunnerError {
+    let path = error.path().to_string();
+    let field = if path == "." {
+        "(document)".to_owned()
+    } else {
+        path
+    };
+    RunnerError::config(field, error.into_inner().to_string().trim_end().to_owned())
 }
 
 /// Range checks that name the field path and the bad value.
@@ -371,13 +345,33 @@ mod tests {
     }
 
     #[test]
-    fn parse_error_names_the_section() {
+    fn parse_error_names_the_field_path() {
         let mut value = serde_json::to_value(ExperimentConfig::paper()).unwrap();
         value["experiment"]["trialz"] = serde_json::json!(3);
         let error = ExperimentConfig::parse(&value.to_string(), ConfigFormat::Json).unwrap_err();
         let text = error.to_string();
         assert!(
-            text.starts_with("experiment: unknown field `trialz`"),
+            text.starts_with("experiment.trialz: unknown field `trialz`"),
+            "{text}"
+        );
+        let mut value = serde_json::to_value(ExperimentConfig::paper()).unwrap();
+        value["learner"]["critic"]["phi"]["width"] = serde_json::json!("wide");
+        let text = ExperimentConfig::parse(&value.to_string(), ConfigFormat::Json)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            text.starts_with("learner.critic.phi.width: invalid type"),
+            "{text}"
+        );
+        let toml = ExperimentConfig::paper()
+            .to_toml()
+            .unwrap()
+            .replace("n_terms = 11", "n_terms = -11");
+        let text = ExperimentConfig::parse(&toml, ConfigFormat::Toml)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            text.starts_with("learner.critic.phi_dot.n_terms:"),
             "{text}"
         );
     }

@@ -28,11 +28,6 @@ pub fn critic_reference_domain(learner: &LearnerConfig) -> (f64, f64) {
 
 /// Upper bound on the RK4 substeps per sample.
 pub const MAX_SUBSTEPS: usize = 10_000;
-/// Upper bound on the terms of one partition of the learner.
-pub const MAX_TERMS: usize = 1_000;
-/// Upper bound on the rules of one critic rule base (terms over phi times terms over phi_dot).
-pub const MAX_CRITIC_RULES: usize = 100_000;
-
 /// An error of another crate whose message starts with `field: `, re-rooted at `prefix`.
 fn prefixed(prefix: &str, error: impl std::fmt::Display) -> RunnerError {
     let message = error.to_string();
@@ -42,36 +37,6 @@ fn prefixed(prefix: &str, error: impl std::fmt::Display) -> RunnerError {
         }
         _ => RunnerError::config(prefix, message),
     }
-}
-
-/// Bounds the learner's size, so that a typo cannot make construction exhaust memory.
-fn check_learner_size(learner: &LearnerConfig) -> Result<(), RunnerError> {
-    let partitions = [
-        ("learner.actor.phi.n_terms", learner.actor.phi.n_terms),
-        ("learner.model.phi.n_terms", learner.model.phi.n_terms),
-        ("learner.critic.phi.n_terms", learner.critic.phi.n_terms),
-        (
-            "learner.critic.phi_dot.n_terms",
-            learner.critic.phi_dot.n_terms,
-        ),
-        (
-            "learner.critic.reference.n_terms",
-            learner.critic.reference.n_terms,
-        ),
-    ];
-    for (field, n_terms) in partitions {
-        check::count(field, n_terms, 1, MAX_TERMS)?;
-    }
-    let rules = learner.critic.phi.n_terms * learner.critic.phi_dot.n_terms;
-    if rules > MAX_CRITIC_RULES {
-        return Err(RunnerError::config(
-            "learner.critic",
-            format!(
-                "phi.n_terms x phi_dot.n_terms must be at most {MAX_CRITIC_RULES}, got {rules}"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 fn learner_config_error(error: LearnerError) -> RunnerError {
@@ -109,7 +74,6 @@ impl Setup {
                 ),
             ));
         }
-        check_learner_size(&config.learner)?;
         // Building one learner catches anything `validate` leaves to construction.
         Learner::new(config.learner, 0).map_err(learner_config_error)?;
 

@@ -142,7 +142,7 @@ fn bad_inputs_give_named_errors_and_status_2() {
             "unknown nested field",
             "unknown-nested.json",
             json_with(|v| v["learner"]["critic"]["phi"]["n_term"] = 9.into()),
-            "learner: unknown field `n_term`",
+            "learner.critic.phi.n_term: unknown field `n_term`",
         ),
         bad(
             "missing section",
@@ -174,7 +174,7 @@ fn bad_inputs_give_named_errors_and_status_2() {
             "NaN as a string",
             "nan-string.json",
             json_with(|v| v["plant"]["arm"]["inertia"] = "NaN".into()),
-            "plant: invalid type: string \"NaN\", expected f64",
+            "plant.arm.inertia: invalid type: string \"NaN\", expected f64",
         ),
         bad(
             "NaN in TOML",
@@ -194,7 +194,7 @@ fn bad_inputs_give_named_errors_and_status_2() {
             "wrong type",
             "wrong-type.json",
             json_with(|v| v["experiment"]["trials"] = "ten".into()),
-            "experiment: invalid type: string \"ten\", expected usize",
+            "experiment.trials: invalid type: string \"ten\", expected usize",
         ),
         bad(
             "negative count",

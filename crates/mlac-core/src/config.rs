@@ -7,6 +7,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::LearnerError;
 
+/// Most terms a partition of the learner may have: a bound that keeps a typo in a
+/// configuration from exhausting memory.
+pub const MAX_PARTITION_TERMS: usize = 1_000;
+
+/// Most rules an individual critic may have (`critic.phi.n_terms × critic.phi_dot.n_terms`).
+pub const MAX_CRITIC_RULES: usize = 100_000;
+
 /// An equidistant partition of Gaussian membership functions `exp(-(x - c)^2 / (2 width))`
 /// over `[min, max]`, with the first and last centres on the interval's ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -268,6 +275,15 @@ impl LearnerConfig {
         self.critic.phi.validate("critic.phi")?;
         self.critic.phi_dot.validate("critic.phi_dot")?;
         self.critic.reference.validate("critic.reference")?;
+        let rules = self.critic.phi.n_terms * self.critic.phi_dot.n_terms;
+        if rules > MAX_CRITIC_RULES {
+            return Err(LearnerError::config(
+                "critic",
+                format!(
+                    "phi.n_terms x phi_dot.n_terms must be at most {MAX_CRITIC_RULES}, got {rules}"
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -297,6 +313,15 @@ impl PartitionConfig {
             return Err(LearnerError::config(
                 format!("{path}.n_terms"),
                 "must be at least 1, got 0",
+            ));
+        }
+        if self.n_terms > MAX_PARTITION_TERMS {
+            return Err(LearnerError::config(
+                format!("{path}.n_terms"),
+                format!(
+                    "must be at most {MAX_PARTITION_TERMS}, got {}",
+                    self.n_terms
+                ),
             ));
         }
         positive(&format!("{path}.width"), self.width)
@@ -385,6 +410,15 @@ mod tests {
             (|c| c.critic.learning_rate = 1.5, "critic.learning_rate"),
             (|c| c.sample_period = 0.0, "sample_period"),
             (|c| c.actor.output_bound = f64::NAN, "actor.output_bound"),
+            (|c| c.model.phi.n_terms = 1_000_000_000, "model.phi.n_terms"),
+            (
+                |c| {
+                    c.critic.phi.n_terms = 1000;
+                    c.critic.phi_dot.n_terms = 1000
+                },
+                "critic",
+            ),
+            (|c| c.pruning_tolerance = 0.5, "pruning_tolerance"),
         ];
         for (mutate, field) in cases {
             let mut config = LearnerConfig::paper();

@@ -40,8 +40,9 @@ mod td;
 
 pub use compensator::Compensator;
 pub use config::{
-    ActorConfig, Algorithm, CriticConfig, LearnerConfig, ModelConfig, ModelInit, ModelInput,
-    PartitionConfig, RegressorScaling, TraceOrder, ValueGradient,
+    ActorConfig, Algorithm, CriticConfig, LearnerConfig, MAX_CRITIC_RULES, MAX_PARTITION_TERMS,
+    ModelConfig, ModelInit, ModelInput, PartitionConfig, RegressorScaling, TraceOrder,
+    ValueGradient,
 };
 pub use error::LearnerError;
 pub use learner::Learner;
