@@ -555,6 +555,59 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(config(256, REGRESSIONS))]
+
+    /// `Membership::derivative` against central differences of `Membership::value` and the
+    /// written-out formulas, for every term of random partitions, at random inputs away from
+    /// breakpoints (Gaussian: `1e-7 |fd| + 1e-9 / σ`; piecewise linear: exact slopes, so
+    /// `1e-7 |fd| + 1e-9 / ramp`).
+    #[test]
+    fn grad_membership_derivative_matches_differences(
+        partition in partition(),
+        place in place(),
+    ) {
+        let z = common::resolve(place, Some(&partition));
+        prop_assume!(!near_kink(&partition, z));
+        let h = input_step(z);
+        for term in partition.terms() {
+            let value = term.value(z);
+            let expected = reference_degree(term, z);
+            prop_assert!((value - expected).abs() <= 4.0 * f64::EPSILON * expected, "{:?} at {:e}", term, z);
+            let mut out = [0.0];
+            let fd = central_difference(z, h, |v, out| out[0] = term.value(v), &mut out)[0];
+            let scale = match *term {
+                Membership::Gaussian { width, .. } => width.sqrt(),
+                _ => span_of_ramps(term),
+            };
+            let analytic = term.derivative(z);
+            prop_assert!(
+                (analytic - fd).abs() <= 1e-7 * fd.abs() + 1e-9 / scale + 1e-13 / h,
+                "{:?} at {:e}: analytic {:e}, differences {:e}", term, z, analytic, fd
+            );
+        }
+    }
+}
+
+/// The shortest finite ramp of a piecewise-linear term.
+fn span_of_ramps(term: &Membership) -> f64 {
+    let ramps = match *term {
+        Membership::Triangular { left, peak, right } => [peak - left, right - peak],
+        Membership::Trapezoidal {
+            left,
+            left_top,
+            right_top,
+            right,
+        } => [left_top - left, right - right_top],
+        Membership::Gaussian { .. } => [1.0, 1.0],
+    };
+    ramps
+        .into_iter()
+        .filter(|r| *r > 0.0 && r.is_finite())
+        .fold(f64::INFINITY, f64::min)
+        .min(1.0)
+}
+
 /// Index of the term that should take all far out in the direction of `z`: the one whose core
 /// lies furthest that way, among the widest terms for Gaussians.
 fn far_winner(partition: &Partition, z: f64) -> usize {
