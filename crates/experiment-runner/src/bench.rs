@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::ablation::AblationSet;
 use crate::closed_loop::{ControllerKind, trial_reward};
 use crate::experiment::learning_trial;
 use crate::run::{RunOptions, reproduce};
@@ -104,6 +105,7 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
             jobs,
             resume: false,
         },
+        AblationSet::None,
         &NoObserver,
     )?;
     Ok(BenchReport {

@@ -26,6 +26,7 @@
 //! # Ok::<(), experiment_runner::RunnerError>(())
 //! ```
 
+mod ablation;
 mod analysis;
 mod bench;
 mod closed_loop;
@@ -39,6 +40,7 @@ mod run;
 mod setup;
 pub mod stats;
 
+pub use ablation::{ABLATIONS, Ablation, AblationResult, AblationSet, run_ablations};
 pub use analysis::{
     ActorCurves, Analysis, Claim, DivergenceSummary, GreedyFinal, LearningCurves, Monotonicity,
     StepResponseSummary, Summary, WindowSummary, analyse,

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use experiment_runner::{
-    BaselineRow, ControllerKind, ExperimentConfig, Observer, RunOptions, RunnerError, Setup,
-    baselines, load_model, reproduce, run_bench, simulate, train,
+    AblationSet, BaselineRow, ControllerKind, ExperimentConfig, Observer, RunOptions, RunnerError,
+    Setup, baselines, load_model, reproduce, run_bench, simulate, train,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -76,6 +76,32 @@ struct ReproduceArgs {
     /// Keep the experiments already finished in DIR/experiments and run only the others.
     #[arg(long)]
     resume: bool,
+    /// Also run the learner with one implementation choice changed at a time (same seeds) and
+    /// report the measured effect of each: the literal readings of the paper (`deviations`),
+    /// every alternative (`all`), or nothing (`none`).
+    #[arg(long, value_enum, default_value_t = AblationChoice::Deviations)]
+    ablations: AblationChoice,
+}
+
+/// Which ablations `reproduce` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AblationChoice {
+    /// None.
+    None,
+    /// Where the implementation departs from a literal reading of the paper.
+    Deviations,
+    /// Every alternative of every implementation choice.
+    All,
+}
+
+impl From<AblationChoice> for AblationSet {
+    fn from(choice: AblationChoice) -> Self {
+        match choice {
+            AblationChoice::None => Self::None,
+            AblationChoice::Deviations => Self::Deviations,
+            AblationChoice::All => Self::All,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -322,7 +348,8 @@ fn run_reproduce(args: ReproduceArgs) -> Result<()> {
         resume: args.resume,
     };
     let progress = Progress::new(&setup);
-    let outcome = reproduce(&setup, &options, &progress).context("reproduction failed")?;
+    let outcome = reproduce(&setup, &options, args.ablations.into(), &progress)
+        .context("reproduction failed")?;
     progress.bar.finish_and_clear();
     let summary = &outcome.summary;
     let mut stdout = std::io::stdout().lock();

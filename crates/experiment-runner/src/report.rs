@@ -4,6 +4,7 @@
 //! The report holds no wall time, so that a resumed run writes the same bytes as an
 //! uninterrupted one.
 
+use crate::ablation::AblationResult;
 use crate::analysis::{CONVERGENCE_FRACTION, LAST_TRIALS, STEADY_STATE_FRACTION, Summary};
 use crate::{ExperimentConfig, RunnerError, Setup};
 
@@ -72,7 +73,11 @@ pub fn differences_from_paper(
 }
 
 /// Renders `report.md`.
-pub fn render(setup: &Setup, summary: &Summary) -> Result<String, RunnerError> {
+pub fn render(
+    setup: &Setup,
+    summary: &Summary,
+    ablations: &[AblationResult],
+) -> Result<String, RunnerError> {
     let config = setup.config();
     let settings = &config.experiment;
     let mut text = String::new();
@@ -262,10 +267,57 @@ pub fn render(setup: &Setup, summary: &Summary) -> Result<String, RunnerError> {
         }
     }
     line(String::new());
-    line(format!(
-        "The implementation's choices where the paper is ambiguous, and their measured effects, are documented in \
-         `{DEVIATIONS_DOC}`."
-    ));
+    if ablations.is_empty() {
+        line(format!(
+            "The implementation's choices where the paper is ambiguous are argued for in `{DEVIATIONS_DOC}`; \
+             `mlac reproduce --ablations deviations` (or `all`) measures each alternative on this run's seeds."
+        ));
+    } else {
+        line(format!(
+            "Measured on this run's seeds and sizes: the configuration above, then with one choice of the learner \
+             changed at a time. Rows marked *literal* are the literal reading of the paper (Table 2, Algorithm 1) where \
+             this implementation departs from it; the others are the alternative of a choice the paper leaves open. \
+             The reasons are in `{DEVIATIONS_DOC}`. Rewards are out of 60 per trial; |sse| is the mean absolute \
+             steady-state error of the 10 s step responses."
+        ));
+        line(String::new());
+        let references: Vec<String> = ablations[0]
+            .steady_state_errors
+            .iter()
+            .map(|(r, _)| format!("{r:.3}"))
+            .collect();
+        line(format!(
+            "| configuration | change | MLAC last 100 | PD last 100 | converged at trial | windows below PD | diverged | greedy mean | \\|sse\\| [rad] at {} |",
+            references.join(" / ")
+        ));
+        line("|---|---|---|---|---|---|---|---|---|".to_owned());
+        for result in ablations {
+            let errors: Vec<String> = result
+                .steady_state_errors
+                .iter()
+                .map(|(_, e)| show(*e, 3))
+                .collect();
+            let label = if result.literal_paper {
+                format!("{} (*literal*)", result.name)
+            } else {
+                result.name.clone()
+            };
+            line(format!(
+                "| {label} | {} | {} | {} | {} | {} | {} of {} | {} | {} |",
+                result.description,
+                show(result.mlac_mean_reward_last100, 2),
+                show(result.pd_mean_reward_last100, 2),
+                result
+                    .convergence_trial
+                    .map_or_else(|| "never".to_owned(), |t| t.to_string()),
+                result.windows_below_pd,
+                result.diverged_experiments,
+                summary.experiments,
+                show(result.greedy_mean, 2),
+                errors.join(" / "),
+            ));
+        }
+    }
     line(String::new());
     line("## Files".to_owned());
     line(String::new());

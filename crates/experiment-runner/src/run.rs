@@ -9,6 +9,7 @@ use std::time::Instant;
 use mlac_core::{Compensator, Learner};
 use rayon::prelude::*;
 
+use crate::ablation::{AblationResult, AblationSet, run_ablations};
 use crate::analysis::{Summary, analyse};
 use crate::experiment::{
     ExperimentOutcome, ExperimentRecord, config_digest, greedy_schedule, run_experiment,
@@ -262,9 +263,13 @@ fn run_set(
 /// step responses, written to `options.out` as `config.json`, `experiments/NNN.json`,
 /// `trials.csv`, `step_responses.csv`, `fig4`, `fig5` and `actor` (SVG and PNG), `report.md`
 /// and, last, `summary.json`.
+///
+/// With `ablations` other than [`AblationSet::None`], the selected ablations run after the
+/// main set (same seeds, in memory); their table goes into `report.md` and `ablations.json`.
 pub fn reproduce(
     setup: &Setup,
     options: &RunOptions,
+    ablations: AblationSet,
     observer: &dyn Observer,
 ) -> Result<ReproduceOutcome, RunnerError> {
     let start = Instant::now();
@@ -279,9 +284,18 @@ pub fn reproduce(
     let figures_start = Instant::now();
     plots::write_figures(&analysis, setup.trial_samples(), out)?;
     let figure_seconds = figures_start.elapsed().as_secs_f64();
+    let mut ablation_results = Vec::new();
+    if ablations != AblationSet::None {
+        ablation_results.push(AblationResult::preset(&analysis.summary));
+        ablation_results.extend(run_ablations(setup, ablations, options.jobs)?);
+        write_atomic(
+            &out.join("ablations.json"),
+            &to_json(&ablation_results, "ablations")?,
+        )?;
+    }
     write_atomic(
         &out.join("report.md"),
-        report::render(setup, &analysis.summary)?.as_bytes(),
+        report::render(setup, &analysis.summary, &ablation_results)?.as_bytes(),
     )?;
     analysis.summary.wall_seconds = start.elapsed().as_secs_f64();
     write_atomic(

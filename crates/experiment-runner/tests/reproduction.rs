@@ -6,8 +6,8 @@ mod common;
 
 use common::{assert_same_outputs, fresh_dir, small_config};
 use experiment_runner::{
-    ControllerKind, ExperimentConfig, ExperimentRecord, NoObserver, RunOptions, Setup, analyse,
-    reproduce, trial_reward,
+    AblationSet, ControllerKind, ExperimentConfig, ExperimentRecord, NoObserver, RunOptions, Setup,
+    analyse, reproduce, trial_reward,
 };
 
 const EXPERIMENTS: usize = 2;
@@ -22,6 +22,7 @@ fn run(setup: &Setup, name: &str, jobs: usize) -> std::path::PathBuf {
             jobs,
             resume: false,
         },
+        AblationSet::None,
         &NoObserver,
     )
     .unwrap();
@@ -171,6 +172,7 @@ fn a_diverging_learner_is_recorded_and_reported() {
             jobs: 2,
             resume: false,
         },
+        AblationSet::None,
         &NoObserver,
     )
     .unwrap();
@@ -229,4 +231,57 @@ fn analysis_keeps_finished_experiments_when_one_diverged() {
         2 * setup.config().experiment.step_references.len()
     );
     assert_eq!(analysis.actor.learned.len(), 2);
+}
+
+#[test]
+fn ablations_measure_each_deviation_on_the_same_seeds() {
+    let setup = Setup::new(small_config(EXPERIMENTS, TRIALS)).unwrap();
+    let out = fresh_dir("reproduction-ablations");
+    let options = RunOptions {
+        out: out.clone(),
+        jobs: 2,
+        resume: false,
+    };
+    let outcome = reproduce(&setup, &options, AblationSet::Deviations, &NoObserver).unwrap();
+    let ablations: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("ablations.json")).unwrap()).unwrap();
+    let rows = ablations.as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "preset",
+            "raw-critic-regressor",
+            "literal-trace-order",
+            "no-pruning"
+        ]
+    );
+    // The preset row is the main run's own summary.
+    assert_eq!(
+        rows[0]["mlac_mean_reward_last100"].as_f64(),
+        outcome.summary.mlac_mean_reward_last100
+    );
+    // The PD alone sees the same references in every row.
+    for row in rows {
+        if row["diverged_experiments"] == 0 {
+            assert_eq!(
+                row["pd_mean_reward_last100"], rows[0]["pd_mean_reward_last100"],
+                "{}",
+                row["name"]
+            );
+        }
+    }
+    // A changed learner learns differently.
+    assert_ne!(
+        rows[2]["mlac_mean_reward_last100"],
+        rows[0]["mlac_mean_reward_last100"]
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for name in names {
+        assert!(
+            report.contains(&format!("| {name}")),
+            "report lacks the {name} row"
+        );
+    }
+    assert!(report.contains("raw-critic-regressor (*literal*)"));
 }

@@ -1,0 +1,254 @@
+//! Ablations: the configuration with one implementation choice of the learner changed at a
+//! time, run on the same seeds, so that the report states the measured effect of each choice
+//! (`docs/paper-deviations.md` argues for them).
+
+use mlac_core::{
+    Algorithm, LearnerConfig, ModelInit, ModelInput, RegressorScaling, TraceOrder, ValueGradient,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::analysis::{Summary, analyse};
+use crate::experiment::run_experiment;
+use crate::{NoObserver, RunnerError, Setup};
+
+/// Which ablations a reproduction runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AblationSet {
+    /// None.
+    None,
+    /// The departures from a literal reading of the paper only.
+    Deviations,
+    /// Every alternative of every choice.
+    All,
+}
+
+/// One alternative of one implementation choice.
+#[derive(Debug, Clone, Copy)]
+pub struct Ablation {
+    /// Short name (also the name of its file in `docs/variants/`).
+    pub name: &'static str,
+    /// What changes, in words.
+    pub description: &'static str,
+    /// True where the preset departs from a literal reading of the paper and this ablation is
+    /// the literal reading; false where the paper is silent and this is the other option.
+    pub literal_paper: bool,
+    apply: fn(&mut LearnerConfig),
+}
+
+/// Every ablation, the literal readings of the paper first.
+pub const ABLATIONS: [Ablation; 11] = [
+    Ablation {
+        name: "raw-critic-regressor",
+        description: "critic consequents in the raw regressor [phi - c_j, phi_dot, 1] with Table 2's alpha_c",
+        literal_paper: true,
+        apply: |c| c.critic.regressor = RegressorScaling::Raw,
+    },
+    Ablation {
+        name: "literal-trace-order",
+        description: "Algorithm 1 lines 15-16 literally: parameters updated before the trace takes the current gradient",
+        literal_paper: true,
+        apply: |c| c.trace_order = TraceOrder::Literal,
+    },
+    Ablation {
+        name: "no-pruning",
+        description: "every critic rule evaluated (pruning_tolerance = 0)",
+        literal_paper: true,
+        apply: |c| c.pruning_tolerance = 0.0,
+    },
+    Ablation {
+        name: "domain-model-regressor",
+        description: "process-model regressor scaled to its domain",
+        literal_paper: false,
+        apply: |c| c.model.regressor = RegressorScaling::Domain,
+    },
+    Ablation {
+        name: "commanded-model-input",
+        description: "process model fed the commanded compensation (before saturation)",
+        literal_paper: false,
+        apply: |c| c.model_input = ModelInput::Commanded,
+    },
+    Ablation {
+        name: "no-angle-wrap",
+        description: "phi - c_j not wrapped into [-pi, pi)",
+        literal_paper: false,
+        apply: |c| c.wrap_angle_error = false,
+    },
+    Ablation {
+        name: "consequent-only-value-gradient",
+        description: "grad_x V from the consequent slopes only (membership derivative dropped)",
+        literal_paper: false,
+        apply: |c| c.value_gradient = ValueGradient::ConsequentOnly,
+    },
+    Ablation {
+        name: "standard-actor-critic",
+        description: "actor moved by delta * du * grad_theta pi (eq. (8)) instead of through the model",
+        literal_paper: false,
+        apply: |c| c.algorithm = Algorithm::StandardActorCritic,
+    },
+    Ablation {
+        name: "traces-kept-across-trials",
+        description: "eligibility traces not cleared at the start of a trial",
+        literal_paper: false,
+        apply: |c| c.reset_traces_each_trial = false,
+    },
+    Ablation {
+        name: "actor-update-when-clipped",
+        description: "actor also updated on samples where saturation clipped the compensation",
+        literal_paper: false,
+        apply: |c| c.actor_update_when_clipped = true,
+    },
+    Ablation {
+        name: "zero-model-prior",
+        description: "process model starts at zero instead of the kinematic prior",
+        literal_paper: false,
+        apply: |c| c.model.initial = ModelInit::Zero,
+    },
+];
+
+/// The measured outcome of one configuration (the preset or an ablation).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AblationResult {
+    /// `preset` or the ablation's name.
+    pub name: String,
+    /// What changes.
+    pub description: String,
+    /// See [`Ablation::literal_paper`] (false for the preset).
+    pub literal_paper: bool,
+    /// Experiments whose learner went non-finite.
+    pub diverged_experiments: usize,
+    /// Mean MLAC trial reward over the last 100 trials (learning, with exploration).
+    pub mlac_mean_reward_last100: Option<f64>,
+    /// Mean reward of the PD alone on the same references.
+    pub pd_mean_reward_last100: Option<f64>,
+    /// First trial at which 90 % of the final improvement is reached.
+    pub convergence_trial: Option<usize>,
+    /// Analysis windows whose MLAC mean is below the paired PD.
+    pub windows_below_pd: usize,
+    /// Mean greedy reward after learning over the greedy references.
+    pub greedy_mean: Option<f64>,
+    /// `(reference, mean absolute steady-state error)` of the MLAC step responses, rad.
+    pub steady_state_errors: Vec<(f64, Option<f64>)>,
+}
+
+impl AblationResult {
+    fn from_summary(name: &str, description: &str, literal_paper: bool, summary: &Summary) -> Self {
+        let greedy: Option<Vec<f64>> = summary.greedy_final.mlac.iter().copied().collect();
+        let greedy_mean = greedy
+            .filter(|g| !g.is_empty())
+            .map(|g| g.iter().sum::<f64>() / g.len() as f64);
+        Self {
+            name: name.to_owned(),
+            description: description.to_owned(),
+            literal_paper,
+            diverged_experiments: summary.diverged_experiments,
+            mlac_mean_reward_last100: summary.mlac_mean_reward_last100,
+            pd_mean_reward_last100: summary.pd_mean_reward_last100,
+            convergence_trial: summary.convergence_trial,
+            windows_below_pd: summary.windows_below_pd,
+            greedy_mean,
+            steady_state_errors: summary
+                .step_responses
+                .iter()
+                .filter(|s| s.controller == "mlac")
+                .map(|s| (s.reference, s.mean_abs_steady_state_error))
+                .collect(),
+        }
+    }
+
+    /// The row of the preset itself, from the reproduction's summary.
+    pub fn preset(summary: &Summary) -> Self {
+        Self::from_summary("preset", "the configuration of this run", false, summary)
+    }
+}
+
+/// The ablations of `set`, in the order of [`ABLATIONS`].
+pub fn selected(set: AblationSet) -> impl Iterator<Item = &'static Ablation> {
+    ABLATIONS.iter().filter(move |a| match set {
+        AblationSet::None => false,
+        AblationSet::Deviations => a.literal_paper,
+        AblationSet::All => true,
+    })
+}
+
+/// Runs every selected ablation of `setup`'s configuration with the same seeds and the same
+/// number of experiments, in memory, on `jobs` threads (results do not depend on it).
+pub fn run_ablations(
+    setup: &Setup,
+    set: AblationSet,
+    jobs: usize,
+) -> Result<Vec<AblationResult>, RunnerError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|error| RunnerError::Control {
+            what: "thread pool".to_owned(),
+            reason: error.to_string(),
+        })?;
+    let mut results = Vec::new();
+    for ablation in selected(set) {
+        let mut config = setup.config().clone();
+        (ablation.apply)(&mut config.learner);
+        let variant = Setup::new(config)?;
+        let experiments = variant.config().experiment.experiments;
+        let records = pool.install(|| {
+            (0..experiments)
+                .into_par_iter()
+                .map(|index| {
+                    run_experiment(&variant, index, &NoObserver).map(|outcome| outcome.record)
+                })
+                .collect::<Result<Vec<_>, RunnerError>>()
+        })?;
+        let analysis = analyse(&variant, &records)?;
+        results.push(AblationResult::from_summary(
+            ablation.name,
+            ablation.description,
+            ablation.literal_paper,
+            &analysis.summary,
+        ));
+    }
+    Ok(results)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ConfigFormat, ExperimentConfig};
+
+    #[test]
+    fn every_ablation_has_its_ready_made_configuration_in_docs() {
+        let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/variants");
+        for ablation in &ABLATIONS {
+            let path = docs.join(format!("{}.json", ablation.name));
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let mut expected = ExperimentConfig::paper();
+            (ablation.apply)(&mut expected.learner);
+            assert_eq!(
+                ExperimentConfig::parse(&text, ConfigFormat::Json).unwrap(),
+                expected,
+                "{}",
+                ablation.name
+            );
+        }
+    }
+
+    #[test]
+    fn every_ablation_changes_the_preset_and_stays_valid() {
+        for ablation in &ABLATIONS {
+            let mut config = LearnerConfig::paper();
+            (ablation.apply)(&mut config);
+            assert_ne!(config, LearnerConfig::paper(), "{}", ablation.name);
+            assert_eq!(config.validate(), Ok(()), "{}", ablation.name);
+        }
+        assert_eq!(selected(AblationSet::None).count(), 0);
+        assert_eq!(
+            selected(AblationSet::All)
+                .filter(|a| a.name == "no-pruning")
+                .count(),
+            1
+        );
+        assert_eq!(selected(AblationSet::Deviations).count(), 3);
+        assert_eq!(selected(AblationSet::All).count(), ABLATIONS.len());
+    }
+}
