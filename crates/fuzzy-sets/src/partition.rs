@@ -381,11 +381,11 @@ impl Partition {
     }
 }
 
-/// Centre and width of a Gaussian term (called on all-Gaussian partitions only).
 /// Log-degree (of the nearest term) below which [`Partition::normalized_gaussian`] switches to
 /// the far-out formula.
 const FAR_LOG_DEGREE: f64 = -1e6;
 
+/// Centre and width of a Gaussian term (called on all-Gaussian partitions only).
 fn gaussian_parts(term: &Membership) -> (f64, f64) {
     match *term {
         Membership::Gaussian { center, width } => (center, width),

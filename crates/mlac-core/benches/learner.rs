@@ -70,5 +70,55 @@ fn bench_learner(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_learner);
+/// The paper's sizes scaled by 1, 2 and 4 in every partition of actor, model and critic
+/// (critic grids 9 × 11, 18 × 22, 36 × 44; actor and model 9, 18, 36 terms), widths shrunk
+/// with the spacing so the terms overlap alike.
+fn bench_scaling(c: &mut Criterion) {
+    let mut group = c.benchmark_group("learner_scaling");
+    for factor in [1usize, 2, 4] {
+        let mut config = LearnerConfig::paper();
+        let shrink = (factor * factor) as f64;
+        for p in [
+            &mut config.actor.phi,
+            &mut config.model.phi,
+            &mut config.critic.phi,
+        ] {
+            p.n_terms = 9 * factor;
+            p.width /= shrink;
+        }
+        config.critic.phi_dot.n_terms = 11 * factor;
+        config.critic.phi_dot.width /= shrink;
+        let name = format!(
+            "learning_step/critic={}x{}_actor={}",
+            9 * factor,
+            11 * factor,
+            9 * factor
+        );
+        let mut learner = warmed_learner(config);
+        let reference = [1.2, 0.0];
+        let mut state = [std::f64::consts::PI, 0.0];
+        let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
+        let mut k = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                if k % 60 == 0 {
+                    state = [std::f64::consts::PI, 0.0];
+                    compensation = learner.begin_trial(&state, &reference).expect("finite");
+                }
+                state = next_state(&state, compensation, k);
+                compensation = learner
+                    .step(
+                        black_box(&state),
+                        &reference,
+                        compensation.clamp(-10.0, 10.0),
+                    )
+                    .expect("finite");
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_learner, bench_scaling);
 criterion_main!(benches);
