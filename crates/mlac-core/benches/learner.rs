@@ -5,7 +5,8 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, criterion_group, criterion_main};
 use mlac_core::{Learner, LearnerConfig};
 
 /// A learner moved away from its initial parameters by a few hundred steps.
@@ -32,37 +33,48 @@ fn next_state(state: &[f64; 2], compensation: f64, k: usize) -> [f64; 2] {
     [state[0] + 0.03 * velocity, velocity]
 }
 
+/// Benches `learner.step` on the stand-in transition, restarting a trial every 60 samples.
+fn bench_learning_steps(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    config: LearnerConfig,
+) {
+    let mut learner = warmed_learner(config);
+    let reference = [1.2, 0.0];
+    let mut state = [std::f64::consts::PI, 0.0];
+    let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
+    let mut k = 0usize;
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            k += 1;
+            if k.is_multiple_of(60) {
+                state = [std::f64::consts::PI, 0.0];
+                compensation = learner.begin_trial(&state, &reference).expect("finite");
+            }
+            state = next_state(&state, compensation, k);
+            compensation = learner
+                .step(
+                    black_box(&state),
+                    &reference,
+                    compensation.clamp(-10.0, 10.0),
+                )
+                .expect("finite");
+        })
+    });
+}
+
 fn bench_learner(c: &mut Criterion) {
     let mut group = c.benchmark_group("learner_paper_critic5x9x11_actor9_model9");
     let pruned = LearnerConfig::paper();
-    let exact = LearnerConfig {
-        pruning_tolerance: 0.0,
-        ..pruned
-    };
-    for (name, config) in [("learning_step", pruned), ("learning_step_unpruned", exact)] {
-        let mut learner = warmed_learner(config);
-        let reference = [1.2, 0.0];
-        let mut state = [std::f64::consts::PI, 0.0];
-        let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
-        let mut k = 0usize;
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                k += 1;
-                if k % 60 == 0 {
-                    state = [std::f64::consts::PI, 0.0];
-                    compensation = learner.begin_trial(&state, &reference).expect("finite");
-                }
-                state = next_state(&state, compensation, k);
-                compensation = learner
-                    .step(
-                        black_box(&state),
-                        &reference,
-                        compensation.clamp(-10.0, 10.0),
-                    )
-                    .expect("finite");
-            })
-        });
-    }
+    bench_learning_steps(&mut group, "learning_step", pruned);
+    bench_learning_steps(
+        &mut group,
+        "learning_step_unpruned",
+        LearnerConfig {
+            pruning_tolerance: 0.0,
+            ..pruned
+        },
+    );
     let mut learner = warmed_learner(pruned);
     group.bench_function("greedy_step", |b| {
         b.iter(|| black_box(learner.greedy(black_box(&[1.0, -0.5]))))
@@ -94,28 +106,7 @@ fn bench_scaling(c: &mut Criterion) {
             11 * factor,
             9 * factor
         );
-        let mut learner = warmed_learner(config);
-        let reference = [1.2, 0.0];
-        let mut state = [std::f64::consts::PI, 0.0];
-        let mut compensation = learner.begin_trial(&state, &reference).expect("finite");
-        let mut k = 0usize;
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                k += 1;
-                if k % 60 == 0 {
-                    state = [std::f64::consts::PI, 0.0];
-                    compensation = learner.begin_trial(&state, &reference).expect("finite");
-                }
-                state = next_state(&state, compensation, k);
-                compensation = learner
-                    .step(
-                        black_box(&state),
-                        &reference,
-                        compensation.clamp(-10.0, 10.0),
-                    )
-                    .expect("finite");
-            })
-        });
+        bench_learning_steps(&mut group, &name, config);
     }
     group.finish();
 }
