@@ -107,6 +107,11 @@ fn bench_scaling(c: &mut Criterion) {
             9 * factor
         );
         bench_learning_steps(&mut group, &name, config);
+        let unpruned = LearnerConfig {
+            pruning_tolerance: 0.0,
+            ..config
+        };
+        bench_learning_steps(&mut group, &format!("{name}_unpruned"), unpruned);
     }
     group.finish();
 }
