@@ -181,13 +181,8 @@ impl Partition {
     }
 
     /// Softmax of the log-degrees `l_a = -(z - c_a)² / (2 s2_a)`;
-    /// `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)` with `g_a = dl_a/dz = -(z - c_a) / s2_a`.
-    ///
-    /// The softmax only needs the differences `l_a - l_r` to a reference term `r`, computed as
-    /// `-(c_r - c_a)(d_a + d_r) / (2 s2_a) + d_r² (1/s2_r - 1/s2_a) / 2` with `d = z - c`: far
-    /// out, `z - c_a` rounds to the same value for every centre and the `l_a` themselves would
-    /// tie all terms, while `c_r - c_a` keeps the centres apart. The reference is the nearest of
-    /// the widest terms, the one that dominates far out.
+    /// `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)` with `g_a = dl_a/dz = -(z - c_a) / s2_a`. Far out,
+    /// where the `l_a` lose their precision, [`Partition::normalized_gaussian_far`] takes over.
     fn normalized_gaussian(
         &self,
         z: f64,
@@ -219,30 +214,16 @@ impl Partition {
             self.normalized_gaussian_far(z, log_cutoff, degrees, derivatives);
             return;
         }
-        let mut sum = 0.0;
-        for log in degrees.iter_mut() {
-            let shifted = *log - max_log;
-            // Terms pruned by the caller's tolerance are left out before any exponential.
-            *log = if shifted < log_cutoff {
-                0.0
-            } else {
-                shifted.exp()
-            };
-            sum += *log;
-        }
-        let inv = 1.0 / sum;
-        let mut mean_slope = 0.0;
-        for (w, slope) in degrees.iter_mut().zip(derivatives.iter()) {
-            *w *= inv;
-            mean_slope += *w * slope;
-        }
-        for (d, w) in derivatives.iter_mut().zip(degrees.iter()) {
-            *d = *w * (*d - mean_slope);
-        }
+        let sum = exponentiate(max_log, log_cutoff, degrees);
+        normalize(sum, degrees, derivatives);
     }
 
-    /// [`Partition::normalized_gaussian`] far outside the terms, where `z - c_a` rounds alike
-    /// for every centre.
+    /// [`Partition::normalized_gaussian`] far outside the terms. The softmax only needs the
+    /// differences `l_a - l_r` to a reference term `r`, computed as
+    /// `-(c_r - c_a)(d_a + d_r) / (2 s2_a) + d_r² (1/s2_r - 1/s2_a) / 2` with `d = z - c`: far
+    /// out, `z - c_a` rounds to the same value for every centre and the `l_a` themselves would
+    /// tie all terms, while `c_r - c_a` keeps the centres apart. The reference is the nearest of
+    /// the widest terms, the one that dominates far out.
     fn normalized_gaussian_far(
         &self,
         z: f64,
@@ -278,17 +259,7 @@ impl Partition {
             // makes the sum NaN below.
             max_log = max_log.max(*log);
         }
-        let mut sum = 0.0;
-        for log in degrees.iter_mut() {
-            let shifted = *log - max_log;
-            // Terms pruned by the caller's tolerance are left out before any exponential.
-            *log = if shifted < log_cutoff {
-                0.0
-            } else {
-                shifted.exp()
-            };
-            sum += *log;
-        }
+        let sum = exponentiate(max_log, log_cutoff, degrees);
         if !(max_log.is_finite() && sum.is_finite()) {
             // The differences overflowed: the reference, which dominates there, takes all.
             degrees.fill(0.0);
@@ -296,15 +267,7 @@ impl Partition {
             degrees[reference] = 1.0;
             return;
         }
-        let inv = 1.0 / sum;
-        let mut mean_slope = 0.0;
-        for (w, slope) in degrees.iter_mut().zip(derivatives.iter()) {
-            *w *= inv;
-            mean_slope += *w * slope;
-        }
-        for (d, w) in derivatives.iter_mut().zip(degrees.iter()) {
-            *d = *w * (*d - mean_slope);
-        }
+        normalize(sum, degrees, derivatives);
     }
 
     /// For a partition of Gaussians: the nearest to `z` of the terms with the largest width.
@@ -378,6 +341,37 @@ impl Partition {
             derivatives.fill(0.0);
             degrees[nearest] = 1.0;
         }
+    }
+}
+
+/// Replaces each log-degree `l_a` by `exp(l_a - max_log)`, or by 0 where `l_a - max_log` is
+/// below `log_cutoff` (terms pruned by the caller's tolerance skip their exponential); returns
+/// the sum.
+fn exponentiate(max_log: f64, log_cutoff: f64, degrees: &mut [f64]) -> f64 {
+    let mut sum = 0.0;
+    for log in degrees.iter_mut() {
+        let shifted = *log - max_log;
+        *log = if shifted < log_cutoff {
+            0.0
+        } else {
+            shifted.exp()
+        };
+        sum += *log;
+    }
+    sum
+}
+
+/// Divides the exponentiated degrees by their `sum` and turns the log-degree slopes `g_a` held
+/// in `derivatives` into `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)`.
+fn normalize(sum: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
+    let inv = 1.0 / sum;
+    let mut mean_slope = 0.0;
+    for (w, slope) in degrees.iter_mut().zip(derivatives.iter()) {
+        *w *= inv;
+        mean_slope += *w * slope;
+    }
+    for (d, w) in derivatives.iter_mut().zip(degrees.iter()) {
+        *d = *w * (*d - mean_slope);
     }
 }
 

@@ -24,6 +24,20 @@ fn away_from_wrap(phi: f64, centers: &[f64]) -> bool {
         .all(|c| wrap(phi - c).abs() < std::f64::consts::PI - 1e-3)
 }
 
+/// Quick by default; `PROPTEST_CASES` (set by `cargo xtask gradcheck`) asks for more cases.
+fn proptest_config() -> ProptestConfig {
+    ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(24),
+        failure_persistence: Some(Box::new(
+            proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"),
+        )),
+        ..ProptestConfig::default()
+    }
+}
+
 /// The paper preset without pruning: these properties check the exact gradients.
 fn exact_paper() -> LearnerConfig {
     LearnerConfig {
@@ -42,12 +56,7 @@ fn config(raw_critic: bool) -> LearnerConfig {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        // PROPTEST_CASES (set by `cargo xtask gradcheck`) overrides the quick default.
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(24),
-        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(proptest_config())]
 
     /// `∇ₓV` of the aggregated critic (with the derivative of the membership degrees) against
     /// central differences of `V`. Tolerance: 1e-6 absolute + 1e-5 relative, step 1e-6.
@@ -168,11 +177,7 @@ fn consequent_only_gradient_differs_from_the_exact_one() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(24),
-        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"))),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(proptest_config())]
 
     /// The paper preset prunes the critics' grids at `pruning_tolerance`; the aggregated value
     /// stays within the documented bound `2ε/(1-ε) · max |β_iᵀ[r; 1]|`, `ε = (N_φ + N_φ̇) · tol`,
