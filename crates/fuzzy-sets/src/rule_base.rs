@@ -339,6 +339,41 @@ impl RuleBase {
         rules.clear();
         weights.clear();
         weight_derivatives.clear();
+        // One and two antecedents (every approximator of the learner) as direct loops.
+        if n_antecedents == 1 {
+            let offset = self.term_offsets[0];
+            for &t in active_terms.iter() {
+                rules.push(t - offset);
+                weights.push(degrees[t]);
+                weight_derivatives.push(derivatives[t]);
+            }
+            return;
+        }
+        if n_antecedents == 2 {
+            let (first, second) = active_terms.split_at(active_counts[0]);
+            let (offset_first, offset_second) = (self.term_offsets[0], self.term_offsets[1]);
+            let n_second = self.antecedents[1].partition.n_terms();
+            let n_rules = first.len() * second.len();
+            rules.resize(n_rules, 0);
+            weights.resize(n_rules, 0.0);
+            weight_derivatives.resize(2 * n_rules, 0.0);
+            let mut destinations = rules
+                .iter_mut()
+                .zip(weights.iter_mut())
+                .zip(weight_derivatives.chunks_exact_mut(2));
+            for &a in first {
+                let (w_a, d_a) = (degrees[a], derivatives[a]);
+                let base = (a - offset_first) * n_second;
+                for (&b, ((rule, weight), d_weight)) in second.iter().zip(destinations.by_ref()) {
+                    let (w_b, d_b) = (degrees[b], derivatives[b]);
+                    *rule = base + (b - offset_second);
+                    *weight = w_a * w_b;
+                    d_weight[0] = d_a * w_b;
+                    d_weight[1] = w_a * d_b;
+                }
+            }
+            return;
+        }
         rules.push(0);
         weights.push(1.0);
         weight_derivatives.resize(n_antecedents, 0.0);
@@ -426,6 +461,42 @@ impl RuleBase {
         y: &mut [f64],
         mut jac: Option<(&mut [f64], JacobianParts)>,
     ) {
+        if W != 0 && self.n_outputs == 1 {
+            // One output, regressor length known: fixed-size blocks the compiler unrolls.
+            let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+            let n_antecedents = self.antecedents.len();
+            let mut value = 0.0;
+            let mut d_antecedent = [0.0; FAST_PATH_LIMIT];
+            let mut d_regressor = [0.0; W];
+            for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
+                let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
+                let local = beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
+                value += weight * local;
+                if let Some((_, parts)) = jac {
+                    if parts == JacobianParts::Full {
+                        let d_weights =
+                            &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
+                        for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
+                            *acc += d_weight * local;
+                        }
+                    }
+                    for (acc, b) in d_regressor.iter_mut().zip(beta) {
+                        *acc += weight * b;
+                    }
+                }
+            }
+            y[0] = value;
+            if let Some((jac, _)) = jac {
+                jac.fill(0.0);
+                for (antecedent, d) in self.antecedents.iter().zip(&d_antecedent) {
+                    jac[antecedent.input] += d;
+                }
+                for (regressor, d) in self.regressors.iter().zip(&d_regressor) {
+                    jac[regressor.input] += d * regressor.scale;
+                }
+            }
+            return;
+        }
         let width = if W == 0 { self.regressor_len() } else { W };
         let regressor = &firing.regressor[..width];
         let n_antecedents = self.antecedents.len();
@@ -507,6 +578,41 @@ impl RuleBase {
             step,
             &mut self.params,
         );
+    }
+
+    /// For a rule base with one output, in one pass over the active rules:
+    /// `trace += ∂y/∂θ` and `θ += step · ∂y/∂θ`. This is the sparse part of a TD(λ) update with
+    /// an accumulating trace (`ζ ← λγζ + ∇θy`, `θ ← θ + αδζ`), whose dense part, decaying the
+    /// trace and adding `αδ λγ ζ_{k-1}`, the caller does.
+    pub fn add_gradient_to_trace_and_params(
+        &mut self,
+        firing: &Firing,
+        trace: &mut [f64],
+        step: f64,
+    ) {
+        assert_eq!(self.n_outputs, 1, "one output");
+        assert_eq!(trace.len(), self.params.len(), "trace length");
+        match self.regressor_len() {
+            1 => trace_and_params_with::<1>(firing, step, trace, &mut self.params),
+            2 => trace_and_params_with::<2>(firing, step, trace, &mut self.params),
+            3 => trace_and_params_with::<3>(firing, step, trace, &mut self.params),
+            4 => trace_and_params_with::<4>(firing, step, trace, &mut self.params),
+            width => {
+                let regressor = &firing.regressor[..width];
+                for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+                    let scale = step * weight;
+                    let range = rule * width..rule * width + width;
+                    for ((z, theta), r) in trace[range.clone()]
+                        .iter_mut()
+                        .zip(&mut self.params[range])
+                        .zip(regressor)
+                    {
+                        *z += weight * r;
+                        *theta += scale * r;
+                    }
+                }
+            }
+        }
     }
 
     /// Jacobian `∂y/∂x` (row-major `m × n_inputs`), exact: the consequent slopes plus the
@@ -615,6 +721,19 @@ fn add_param_gradient_with<const W: usize>(
     step: f64,
     target: &mut [f64],
 ) {
+    if W != 0 && n_outputs == 1 {
+        // One output, regressor length known: fixed-size blocks the compiler unrolls.
+        let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+        let step = step * output_weights[0];
+        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+            let scale = step * weight;
+            let block: &mut [f64; W] = fixed_mut(&mut target[rule * W..rule * W + W]);
+            for (t, r) in block.iter_mut().zip(regressor) {
+                *t += scale * r;
+            }
+        }
+        return;
+    }
     let width = if W == 0 { width } else { W };
     let regressor = &firing.regressor[..width];
     for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
@@ -628,6 +747,39 @@ fn add_param_gradient_with<const W: usize>(
             }
         }
     }
+}
+
+/// [`RuleBase::add_gradient_to_trace_and_params`] for a regressor of `W` entries.
+fn trace_and_params_with<const W: usize>(
+    firing: &Firing,
+    step: f64,
+    trace: &mut [f64],
+    params: &mut [f64],
+) {
+    let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+    for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+        let scale = step * weight;
+        let z: &mut [f64; W] = fixed_mut(&mut trace[rule * W..rule * W + W]);
+        let theta: &mut [f64; W] = fixed_mut(&mut params[rule * W..rule * W + W]);
+        for ((z, theta), r) in z.iter_mut().zip(theta.iter_mut()).zip(regressor) {
+            *z += weight * r;
+            *theta += scale * r;
+        }
+    }
+}
+
+/// A slice of length `W` as an array reference (the callers slice exactly `W` entries).
+fn fixed<const W: usize>(slice: &[f64]) -> &[f64; W] {
+    slice
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("sliced to length W"))
+}
+
+/// As [`fixed`], mutable.
+fn fixed_mut<const W: usize>(slice: &mut [f64]) -> &mut [f64; W] {
+    slice
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("sliced to length W"))
 }
 
 #[inline]

@@ -425,6 +425,32 @@ proptest! {
         }
     }
 
+    /// (c') `add_gradient_to_trace_and_params` on a one-output rule base is `add_features` into
+    /// the trace and `update_params` on θ, bit for bit (the same products in the same order).
+    #[test]
+    fn grad_trace_and_params_pass_is_features_plus_update(
+        rule_base in rule_base(),
+        places in places(),
+        step in -2.0..2.0f64,
+        trace_seed in -1.0..1.0f64,
+    ) {
+        prop_assume!(rule_base.n_outputs() == 1);
+        let x = smooth_inputs!(rule_base, places);
+        let (firing, _) = evaluate(&rule_base, &x);
+        let start: Vec<f64> = (0..rule_base.n_params()).map(|k| trace_seed * (k as f64 * 0.7).sin()).collect();
+        let (mut fused, mut trace_fused) = (rule_base.clone(), start.clone());
+        fused.add_gradient_to_trace_and_params(&firing, &mut trace_fused, step);
+        let (mut separate, mut trace_separate) = (rule_base.clone(), start);
+        separate.add_features(&firing, 1.0, &mut trace_separate);
+        separate.update_params(&firing, &[1.0], step);
+        for (a, b) in trace_fused.iter().zip(&trace_separate) {
+            prop_assert_eq!(a.to_bits(), b.to_bits());
+        }
+        for (a, b) in fused.params().iter().zip(separate.params()) {
+            prop_assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
+
     /// (d) The Jacobian `∂y/∂x` against central differences on every input, with the tolerance
     /// of the module documentation.
     #[test]

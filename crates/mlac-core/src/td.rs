@@ -42,13 +42,12 @@ impl TdLambda {
         match self.order {
             TraceOrder::Accumulating => {
                 // ζ_k = λγ ζ_{k-1} + ∇θW(x_k) and θ += α δ ζ_k, as one dense pass over
-                // λγ ζ_{k-1} and two sparse passes over the rules active at x_k.
+                // λγ ζ_{k-1} and one sparse pass over the rules active at x_k.
                 for (theta, z) in critic.params_mut().iter_mut().zip(trace.iter_mut()) {
                     *z *= decay;
                     *theta += step * *z;
                 }
-                critic.add_features(now, 1.0, trace);
-                critic.update_params(now, &[1.0], step);
+                critic.add_gradient_to_trace_and_params(now, trace, step);
             }
             TraceOrder::Literal => {
                 for (theta, z) in critic.params_mut().iter_mut().zip(trace.iter_mut()) {
