@@ -17,6 +17,10 @@ const ANGLE: usize = 0;
 const VELOCITY: usize = 1;
 /// Index of the model input `u` in the model's input vector `[φ, φ̇, u]`.
 const MODEL_INPUT: usize = 2;
+/// Relative difference between the applied and the commanded compensation above which the
+/// learner takes the compensation as clipped by saturation; below it the difference is the
+/// rounding of the caller's `(u_n + u) - u_n` (about 1e-15 relative).
+const CLIP_TOLERANCE: f64 = 1e-9;
 
 /// What the learner remembers of the current trial: the last state `x_k` and what it asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -255,7 +259,10 @@ impl Learner {
             ModelInput::Applied => applied_compensation,
             ModelInput::Commanded => commanded,
         };
-        let clipped = applied_compensation != commanded;
+        // The caller computes the applied compensation as (nominal + compensation) saturated,
+        // minus nominal: without saturation it differs from `commanded` by rounding only.
+        let clipped = (applied_compensation - commanded).abs()
+            > CLIP_TOLERANCE * (1.0 + commanded.abs() + applied_compensation.abs());
 
         // Critics at x_{k+1} with parameters θ_k: values and gradients, and ν_j(φ_r).
         self.evaluate_critics_next(next_state, reference);

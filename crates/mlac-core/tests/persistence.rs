@@ -131,3 +131,35 @@ fn misuse_and_non_finite_values_are_errors() {
         other => panic!("expected NonFinite, got {other:?}"),
     }
 }
+
+#[test]
+fn rounding_in_the_applied_compensation_is_not_taken_for_saturation() {
+    // The loop reports (u_n + u) - u_n, which differs from u by rounding even when nothing
+    // saturates; the actor must still learn on such a sample, and skip a truly clipped one.
+    let learner = trained_learner(LearnerConfig::paper(), 9, 3, 20);
+    let (reference, state, next) = ([1.0, 0.0], [2.0, -1.0], [1.97, -1.2]);
+    let nominal = 3.7;
+    let mut unclipped = learner.clone();
+    let compensation = unclipped.begin_trial(&state, &reference).unwrap();
+    let applied = (nominal + compensation) - nominal;
+    assert_ne!(
+        applied, compensation,
+        "pick a nominal voltage whose sum rounds"
+    );
+    let before = unclipped.actor().params().to_vec();
+    unclipped.step(&next, &reference, applied).unwrap();
+    assert_ne!(
+        unclipped.actor().params(),
+        &before[..],
+        "an unclipped sample must update the actor"
+    );
+
+    let mut clipped = learner.clone();
+    let compensation = clipped.begin_trial(&state, &reference).unwrap();
+    clipped.step(&next, &reference, compensation - 2.0).unwrap();
+    assert_eq!(
+        clipped.actor().params(),
+        &before[..],
+        "a clipped sample must not update the actor"
+    );
+}
