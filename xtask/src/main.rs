@@ -32,6 +32,8 @@ Tasks:
                         (output in target/reproduce/ unless --out DIR is given);
                         every option is passed through to `mlac reproduce`,
                         e.g. --experiments N --trials N --seed S --jobs J --config FILE --resume
+                        --ablations none|deviations|all (default deviations: the literal
+                        readings of the paper, measured on the same seeds)
   gradcheck [--cases N] run every gradient proptest (tests named grad_* in fuzzy-sets and
                         mlac-core) in release mode with PROPTEST_CASES=N (default 2000)
   help                  print this text
