@@ -105,6 +105,16 @@ fn font(size: u32) -> FontDesc<'static> {
     (FAMILY, size).into_font()
 }
 
+/// The finite means of a curve as `(x, mean)` points.
+fn mean_line(points: &[MeanInterval], x_of: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
+    points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.mean.is_finite())
+        .map(|(idx, p)| (x_of(idx), p.mean))
+        .collect()
+}
+
 fn band_polygon(points: &[MeanInterval], x_of: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
     let upper = points
         .iter()
@@ -187,13 +197,7 @@ impl Figure for Fig4<'_> {
                 )])
                 .map_err(text_error)?;
         }
-        let pd_points: Vec<(f64, f64)> = curves
-            .pd
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.mean.is_finite())
-            .map(|(idx, p)| (trial_x(idx), p.mean))
-            .collect();
+        let pd_points = mean_line(&curves.pd, trial_x);
         // Per-trial means are noisy (each trial has its own reference): both curves are thin
         // solid lines told apart by colour, since a dashed PD, as in the paper, breaks up.
         chart
@@ -203,13 +207,7 @@ impl Figure for Fig4<'_> {
             .legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], PD_COLOUR.stroke_width(2))
             });
-        let mlac_points: Vec<(f64, f64)> = curves
-            .mlac
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.mean.is_finite())
-            .map(|(idx, p)| (trial_x(idx), p.mean))
-            .collect();
+        let mlac_points = mean_line(&curves.mlac, trial_x);
         chart
             .draw_series(LineSeries::new(mlac_points, BLACK.stroke_width(1)))
             .map_err(text_error)?

@@ -231,11 +231,7 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
-        if !z.is_finite() {
-            degrees.fill(f64::NAN);
-            derivatives.fill(f64::NAN);
-            return;
-        }
+        debug_assert!(z.is_finite(), "checked by normalized_gaussian");
         let reference = self.reference_term(z);
         let (reference_center, reference_width) = gaussian_parts(&self.terms[reference]);
         let reference_distance = z - reference_center;
