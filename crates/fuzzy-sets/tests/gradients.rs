@@ -434,7 +434,19 @@ proptest! {
         step in -2.0..2.0f64,
         trace_seed in -1.0..1.0f64,
     ) {
-        prop_assume!(rule_base.n_outputs() == 1);
+        // The same structure with one output, and the first of the generated parameters.
+        let rule_base = {
+            let mut single = RuleBase::new(
+                rule_base.n_inputs(),
+                rule_base.antecedents().to_vec(),
+                rule_base.consequent().clone(),
+                1,
+            )
+            .unwrap();
+            let n = single.n_params();
+            single.params_mut().copy_from_slice(&rule_base.params()[..n]);
+            single
+        };
         let x = smooth_inputs!(rule_base, places);
         let (firing, _) = evaluate(&rule_base, &x);
         let start: Vec<f64> = (0..rule_base.n_params()).map(|k| trace_seed * (k as f64 * 0.7).sin()).collect();
