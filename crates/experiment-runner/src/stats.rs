@@ -1,5 +1,7 @@
 //! Small statistics: means, Student-t confidence intervals, moving means.
 
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
 /// Arithmetic mean; NaN for an empty slice.
 pub fn mean(values: &[f64]) -> f64 {
     if values.is_empty() {
@@ -63,115 +65,23 @@ pub fn trailing_mean(values: &[f64], window: usize) -> Vec<f64> {
         .collect()
 }
 
-/// ln Gamma(x) for x > 0 (Lanczos, g = 7, n = 9; relative error below 1e-13).
-fn ln_gamma(x: f64) -> f64 {
-    const COEFFICIENTS: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection formula.
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut sum = COEFFICIENTS[0];
-    for (idx, &coefficient) in COEFFICIENTS.iter().enumerate().skip(1) {
-        sum += coefficient / (x + idx as f64);
-    }
-    let t = x + 7.5;
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
-}
-
-/// Continued fraction of the incomplete beta function (modified Lentz).
-fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    let mut c = 1.0;
-    let mut d = 1.0 - (a + b) * x / (a + 1.0);
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
-    let mut result = d;
-    for m in 1..300 {
-        let m = f64::from(m);
-        let even = m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m));
-        for numerator in [
-            even,
-            -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
-        ] {
-            d = 1.0 + numerator * d;
-            if d.abs() < TINY {
-                d = TINY;
-            }
-            c = 1.0 + numerator / c;
-            if c.abs() < TINY {
-                c = TINY;
-            }
-            d = 1.0 / d;
-            result *= d * c;
-        }
-        if (d * c - 1.0).abs() < 1e-15 {
-            break;
-        }
-    }
-    result
-}
-
-/// Regularised incomplete beta function I_x(a, b) for x in [0, 1].
-fn regularized_beta(a: f64, b: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let log_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        log_front.exp() * beta_continued_fraction(a, b, x) / a
-    } else {
-        1.0 - log_front.exp() * beta_continued_fraction(b, a, 1.0 - x) / b
-    }
+/// Student's t with `df` degrees of freedom (statrs), or `None` for a non-positive or NaN `df`.
+fn students_t(df: f64) -> Option<StudentsT> {
+    StudentsT::new(0.0, 1.0, df).ok()
 }
 
 /// Cumulative distribution of Student's t with `df` degrees of freedom.
 pub fn student_t_cdf(t: f64, df: f64) -> f64 {
-    let tail = 0.5 * regularized_beta(df / 2.0, 0.5, df / (df + t * t));
-    if t >= 0.0 { 1.0 - tail } else { tail }
+    students_t(df).map_or(f64::NAN, |distribution| distribution.cdf(t))
 }
 
-/// Quantile of Student's t with `df` degrees of freedom at probability `p` in (0, 1),
-/// by bisection of [`student_t_cdf`] to 1e-12.
+/// Quantile of Student's t with `df` degrees of freedom at probability `p` in (0, 1); NaN
+/// outside.
 pub fn student_t_quantile(p: f64, df: f64) -> f64 {
-    if p.is_nan() || p <= 0.0 || p >= 1.0 || df.is_nan() || df <= 0.0 {
+    if p.is_nan() || p <= 0.0 || p >= 1.0 {
         return f64::NAN;
     }
-    if p < 0.5 {
-        return -student_t_quantile(1.0 - p, df);
-    }
-    let (mut low, mut high) = (0.0_f64, 1.0_f64);
-    while student_t_cdf(high, df) < p && high < 1e12 {
-        high *= 2.0;
-    }
-    for _ in 0..200 {
-        let middle = 0.5 * (low + high);
-        if student_t_cdf(middle, df) < p {
-            low = middle;
-        } else {
-            high = middle;
-        }
-        if high - low < 1e-12 * high.max(1.0) {
-            break;
-        }
-    }
-    0.5 * (low + high)
+    students_t(df).map_or(f64::NAN, |distribution| distribution.inverse_cdf(p))
 }
 
 #[cfg(test)]
