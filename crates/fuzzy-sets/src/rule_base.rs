@@ -468,20 +468,48 @@ impl RuleBase {
             let mut value = 0.0;
             let mut d_antecedent = [0.0; FAST_PATH_LIMIT];
             let mut d_regressor = [0.0; W];
-            for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
-                let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
-                let local = beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
-                value += weight * local;
-                if let Some((_, parts)) = jac {
-                    if parts == JacobianParts::Full {
-                        let d_weights =
-                            &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
-                        for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
-                            *acc += d_weight * local;
+            let pairs = firing.rules.iter().zip(&firing.weights);
+            match jac {
+                None => {
+                    for (&rule, &weight) in pairs {
+                        let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
+                        value +=
+                            weight * beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
+                    }
+                    y[0] = value;
+                    return;
+                }
+                Some((_, JacobianParts::Full)) if n_antecedents == 2 => {
+                    // The critics' case: two antecedents, exact Jacobian, no per-rule branches.
+                    let d_weights = firing.weight_derivatives.chunks_exact(2);
+                    for ((&rule, &weight), d_weight) in pairs.zip(d_weights) {
+                        let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
+                        let local = beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
+                        value += weight * local;
+                        d_antecedent[0] += d_weight[0] * local;
+                        d_antecedent[1] += d_weight[1] * local;
+                        for (acc, b) in d_regressor.iter_mut().zip(beta) {
+                            *acc += weight * b;
                         }
                     }
-                    for (acc, b) in d_regressor.iter_mut().zip(beta) {
-                        *acc += weight * b;
+                }
+                Some(_) => {
+                    for (k, (&rule, &weight)) in pairs.enumerate() {
+                        let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
+                        let local = beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
+                        value += weight * local;
+                        if let Some((_, parts)) = jac {
+                            if parts == JacobianParts::Full {
+                                let d_weights = &firing.weight_derivatives[k * n_antecedents..]
+                                    [..n_antecedents];
+                                for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
+                                    *acc += d_weight * local;
+                                }
+                            }
+                            for (acc, b) in d_regressor.iter_mut().zip(beta) {
+                                *acc += weight * b;
+                            }
+                        }
                     }
                 }
             }
