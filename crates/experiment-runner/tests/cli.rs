@@ -544,15 +544,16 @@ fn wait_for(path: &Path, child: &mut std::process::Child) {
     }
 }
 
-#[test]
-fn a_killed_run_resumes_to_identical_outputs() {
-    const EXPERIMENTS: usize = 4;
-    let dir = fresh_dir("cli-kill-resume");
-    let config = write_config(&dir, "small.json", &small_config(EXPERIMENTS, 8));
-    let config = config.to_str().unwrap();
-    let (killed, whole) = (dir.join("killed"), dir.join("whole"));
+/// Experiments of the interrupted runs.
+const EXPERIMENTS: usize = 4;
 
-    // Killed (SIGKILL) as soon as the first experiment is on disk.
+/// Starts a reproduction into `out`, stops it with `stop` as soon as the first experiment is
+/// on disk, and returns how many experiments had finished (at least one, not all).
+fn stop_after_first_experiment(
+    config: &str,
+    out: &Path,
+    stop: impl FnOnce(&mut std::process::Child),
+) -> usize {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mlac"))
         .args([
             "reproduce",
@@ -561,24 +562,70 @@ fn a_killed_run_resumes_to_identical_outputs() {
             "--jobs",
             "1",
             "--out",
-            killed.to_str().unwrap(),
+            out.to_str().unwrap(),
         ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_for(&experiment_path(&killed, 0), &mut child);
-    child.kill().unwrap();
+    wait_for(&experiment_path(out, 0), &mut child);
+    stop(&mut child);
     child.wait().unwrap();
     let finished = (0..EXPERIMENTS)
-        .filter(|&index| experiment_path(&killed, index).exists())
+        .filter(|&index| experiment_path(out, index).exists())
         .count();
     assert!(
         (1..EXPERIMENTS).contains(&finished),
-        "{finished} experiments finished before the kill"
+        "{finished} experiments finished before the stop"
     );
-    assert!(!killed.join("summary.json").exists());
+    assert!(!out.join("summary.json").exists());
+    finished
+}
 
+#[test]
+fn an_interrupted_run_resumes_to_identical_outputs() {
+    let dir = fresh_dir("cli-interrupt-resume");
+    let config = write_config(&dir, "small.json", &small_config(EXPERIMENTS, 8));
+    let config = config.to_str().unwrap();
+    let (interrupted, whole) = (dir.join("interrupted"), dir.join("whole"));
+    // SIGINT, as Ctrl-C sends it.
+    let finished = stop_after_first_experiment(config, &interrupted, |child| {
+        let sent = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+    });
+    let resumed = mlac(&[
+        "reproduce",
+        "--config",
+        config,
+        "--resume",
+        "--out",
+        interrupted.to_str().unwrap(),
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    assert!(String::from_utf8_lossy(&resumed.stdout).contains(&format!("({finished} resumed")));
+    let uninterrupted = mlac(&[
+        "reproduce",
+        "--config",
+        config,
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(uninterrupted.status.success(), "{}", stderr(&uninterrupted));
+    assert_same_outputs(&interrupted, &whole);
+}
+
+#[test]
+fn a_killed_run_resumes_to_identical_outputs() {
+    let dir = fresh_dir("cli-kill-resume");
+    let config = write_config(&dir, "small.json", &small_config(EXPERIMENTS, 8));
+    let config = config.to_str().unwrap();
+    let (killed, whole) = (dir.join("killed"), dir.join("whole"));
+
+    // Killed (SIGKILL) as soon as the first experiment is on disk.
+    let finished = stop_after_first_experiment(config, &killed, |child| child.kill().unwrap());
     let resumed = mlac(&[
         "reproduce",
         "--config",
