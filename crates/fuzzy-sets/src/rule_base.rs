@@ -493,22 +493,20 @@ impl RuleBase {
                         }
                     }
                 }
-                Some(_) => {
+                Some((_, parts)) => {
                     for (k, (&rule, &weight)) in pairs.enumerate() {
                         let beta: &[f64; W] = fixed(&self.params[rule * W..rule * W + W]);
                         let local = beta.iter().zip(regressor).map(|(b, r)| b * r).sum::<f64>();
                         value += weight * local;
-                        if let Some((_, parts)) = jac {
-                            if parts == JacobianParts::Full {
-                                let d_weights = &firing.weight_derivatives[k * n_antecedents..]
-                                    [..n_antecedents];
-                                for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
-                                    *acc += d_weight * local;
-                                }
+                        if parts == JacobianParts::Full {
+                            let d_weights =
+                                &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
+                            for (acc, d_weight) in d_antecedent.iter_mut().zip(d_weights) {
+                                *acc += d_weight * local;
                             }
-                            for (acc, b) in d_regressor.iter_mut().zip(beta) {
-                                *acc += weight * b;
-                            }
+                        }
+                        for (acc, b) in d_regressor.iter_mut().zip(beta) {
+                            *acc += weight * b;
                         }
                     }
                 }

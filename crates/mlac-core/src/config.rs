@@ -180,8 +180,9 @@ pub struct LearnerConfig {
     pub value_gradient: ValueGradient,
     /// Pruning of the critics' rule grids: per antecedent variable only the terms whose
     /// normalised degree exceeds this tolerance are kept (0 keeps every rule, exactly). The
-    /// dropped rules weigh at most `(N_φ + N_φ̇) · tolerance` in total, which bounds the error of
-    /// each `W_j` and of its gradient's consequent part relative to their largest rule output.
+    /// dropped rules weigh at most `ε = (N_φ + N_φ̇) · tolerance` in total, so each `W_j` is
+    /// within `2ε/(1 − ε) · max_i |β_iᵀ[r; 1]|` of its exact value (`RuleBase::fire_pruned`; a
+    /// property test checks the aggregated value against this bound).
     pub pruning_tolerance: f64,
 }
 
