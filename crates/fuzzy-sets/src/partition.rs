@@ -30,6 +30,50 @@ pub struct Partition {
     centers: Vec<f64>,
     /// `1 / s2` of each term when all are Gaussian (empty otherwise).
     inv_widths: Vec<f64>,
+    /// Set when the terms are Gaussians of one width on equidistant centres.
+    uniform: Option<Uniform>,
+}
+
+/// A partition of `n ≥ 2` Gaussians of one width `s2` on equidistant centres
+/// `c_a ≈ c_0 + a Δ`. The log-degrees `l_a = -(z - c_a)² / (2 s2)` then have constant second
+/// differences, `l_{a+1} - 2 l_a + l_{a-1} = -Δ² / s2`, so relative to the nearest term `m` the
+/// degrees follow from two exponentials and products:
+/// `e_{m±1} = ρ_±`, `e_{m±(k+1)} = e_{m±k} ρ_± q^k` with `q = exp(-Δ² / s2)` and
+/// `ρ_± = exp(-Δ (Δ ∓ 2 d_m) / (2 s2))`, `d_m = z - c_m`. The walk outwards stops at the first
+/// term below the pruning tolerance (the degrees fall monotonically away from `m`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Uniform {
+    first: f64,
+    spacing: f64,
+    inv_width: f64,
+    /// `q = exp(-Δ² / s2)`.
+    ratio_step: f64,
+}
+
+impl Uniform {
+    /// The uniform structure of `terms` if they have it: all Gaussian with one width, and
+    /// centres within `8 ε (|c_0| + |c_{n-1}|)` of the equidistant grid from `c_0` to `c_{n-1}`
+    /// (which every partition built by [`Partition::gaussian_equidistant`] meets).
+    fn detect(centers: &[f64], inv_widths: &[f64]) -> Option<Self> {
+        let n = centers.len();
+        if n < 2 || inv_widths.iter().any(|&w| w != inv_widths[0]) {
+            return None;
+        }
+        let (first, last) = (centers[0], centers[n - 1]);
+        let spacing = (last - first) / (n - 1) as f64;
+        let slack = 8.0 * f64::EPSILON * (first.abs() + last.abs());
+        let on_grid = centers
+            .iter()
+            .enumerate()
+            .all(|(a, &c)| (c - (first + a as f64 * spacing)).abs() <= slack);
+        let ratio_step = (-spacing * spacing * inv_widths[0]).exp();
+        (spacing > 0.0 && spacing.is_finite() && on_grid).then_some(Self {
+            first,
+            spacing,
+            inv_width: inv_widths[0],
+            ratio_step,
+        })
+    }
 }
 
 impl Partition {
@@ -55,11 +99,13 @@ impl Partition {
         } else {
             (Vec::new(), Vec::new())
         };
+        let uniform = Uniform::detect(&centers, &inv_widths);
         Ok(Self {
             terms,
             all_gaussian,
             centers,
             inv_widths,
+            uniform,
         })
     }
 
@@ -158,7 +204,15 @@ impl Partition {
     ) {
         debug_assert_eq!(degrees.len(), self.terms.len());
         debug_assert_eq!(derivatives.len(), self.terms.len());
-        if self.all_gaussian {
+        if let Some(uniform) = &self.uniform {
+            // At most 1, the relative degree of the largest term, which is always kept.
+            let cutoff = if tolerance > 0.0 {
+                tolerance.min(1.0)
+            } else {
+                0.0
+            };
+            self.normalized_uniform(uniform, z, cutoff, degrees, derivatives);
+        } else if self.all_gaussian {
             // At most 0, the shifted log-degree of the largest term, which is always kept.
             let log_cutoff = if tolerance > 0.0 {
                 tolerance.ln().min(0.0)
@@ -216,6 +270,81 @@ impl Partition {
         }
         let sum = exponentiate(max_log, log_cutoff, degrees);
         normalize(sum, degrees, derivatives);
+    }
+
+    /// [`Partition::normalized_gaussian`] for a [`Uniform`] partition: the recurrence from the
+    /// nearest term `m` outwards, kept terms normalised among themselves, and with one width
+    /// `dω_a/dz = ω_a (c_a - Σ_b ω_b c_b) / s2` (the log-degree slopes differ by
+    /// `(c_a - c_b) / s2`, which stays exact far out where `z - c_a` rounds alike). Terms with
+    /// relative degree `e_a < cutoff` are 0; `cutoff ≤ 1`, so `m` is always kept.
+    fn normalized_uniform(
+        &self,
+        uniform: &Uniform,
+        z: f64,
+        cutoff: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) {
+        if !z.is_finite() {
+            degrees.fill(f64::NAN);
+            derivatives.fill(f64::NAN);
+            return;
+        }
+        let n = self.centers.len();
+        let position = (z - uniform.first) / uniform.spacing;
+        let nearest = if position <= 0.0 {
+            0
+        } else if position >= (n - 1) as f64 {
+            n - 1
+        } else {
+            // In (0, n - 1): truncating `position + 1/2` rounds to the nearest index.
+            (position + 0.5) as usize
+        };
+        degrees.fill(0.0);
+        derivatives.fill(0.0);
+        let distance = z - self.centers[nearest];
+        let half_step = 0.5 * uniform.spacing * uniform.inv_width;
+        // Between the nearest term and its neighbours the exponents are at most 0.
+        let (mut low, mut high) = (nearest, nearest + 1);
+        degrees[nearest] = 1.0;
+        let mut sum = 1.0;
+        let mut degree = 1.0;
+        let mut ratio = (half_step * (2.0 * distance - uniform.spacing)).exp();
+        while high < n {
+            degree *= ratio;
+            if degree < cutoff || degree == 0.0 {
+                break;
+            }
+            degrees[high] = degree;
+            sum += degree;
+            ratio *= uniform.ratio_step;
+            high += 1;
+        }
+        degree = 1.0;
+        ratio = (-half_step * (2.0 * distance + uniform.spacing)).exp();
+        while low > 0 {
+            degree *= ratio;
+            if degree < cutoff || degree == 0.0 {
+                break;
+            }
+            low -= 1;
+            degrees[low] = degree;
+            sum += degree;
+            ratio *= uniform.ratio_step;
+        }
+        let inv = 1.0 / sum;
+        let mut mean_center = 0.0;
+        for (w, c) in degrees[low..high].iter_mut().zip(&self.centers[low..high]) {
+            *w *= inv;
+            mean_center += *w * c;
+        }
+        for ((d, w), c) in derivatives[low..high]
+            .iter_mut()
+            .zip(&degrees[low..high])
+            .zip(&self.centers[low..high])
+        {
+            *d = *w * (c - mean_center) * uniform.inv_width;
+        }
     }
 
     /// [`Partition::normalized_gaussian`] far outside the terms. The softmax only needs the
@@ -522,6 +651,69 @@ mod tests {
             assert_eq!(w, [0.0, 1.0, 0.0, 0.0, 0.0], "tolerance {tolerance}");
             assert_eq!(d, [0.0; 5], "tolerance {tolerance}");
         }
+    }
+
+    /// The recurrence of [`Uniform`] against the direct log-domain softmax of the same terms,
+    /// over the domain and beyond, exact and pruned.
+    #[test]
+    fn uniform_recurrence_matches_the_direct_softmax() {
+        use std::f64::consts::PI;
+        let partitions = [
+            Partition::gaussian_equidistant(-PI, PI, 9, 0.1).unwrap(),
+            Partition::gaussian_equidistant(-8.0 * PI, 8.0 * PI, 11, 10.0).unwrap(),
+            Partition::gaussian_equidistant(0.0, PI, 5, 0.08).unwrap(),
+            Partition::gaussian_equidistant(-1.0, 3.0, 2, 4.0).unwrap(),
+            Partition::gaussian_equidistant(-3.0, 1e3, 40, 0.5).unwrap(),
+        ];
+        for uniform in partitions {
+            assert!(uniform.uniform.is_some(), "equidistant terms are detected");
+            let direct = Partition {
+                uniform: None,
+                ..uniform.clone()
+            };
+            let n = uniform.n_terms();
+            let (mut w, mut d, mut w_ref, mut d_ref) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (lo, hi) = (uniform.centers[0], uniform.centers[n - 1]);
+            let span = hi - lo;
+            for k in 0..=4000 {
+                let z = lo - 0.5 * span + 2.0 * span * k as f64 / 4000.0;
+                for tolerance in [0.0, 1e-10, 1e-3] {
+                    uniform.normalized_degrees_pruned(z, tolerance, &mut w, &mut d);
+                    direct.normalized_degrees_pruned(z, tolerance, &mut w_ref, &mut d_ref);
+                    let slope_scale = 1.0 + span * uniform.inv_widths[0];
+                    for a in 0..n {
+                        assert!(
+                            (w[a] - w_ref[a]).abs() <= 1e-12,
+                            "z = {z}, tolerance {tolerance}, term {a}: {} vs {}",
+                            w[a],
+                            w_ref[a]
+                        );
+                        assert!(
+                            (d[a] - d_ref[a]).abs() <= 1e-11 * slope_scale,
+                            "z = {z}, tolerance {tolerance}, term {a}: {} vs {}",
+                            d[a],
+                            d_ref[a]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn unequal_widths_or_spacings_take_the_direct_path() {
+        let gaussian = |center, width| Membership::gaussian(center, width).unwrap();
+        let widths = Partition::new(vec![gaussian(0.0, 1.0), gaussian(1.0, 1.5)]).unwrap();
+        let spacings = Partition::new(vec![
+            gaussian(0.0, 1.0),
+            gaussian(1.0, 1.0),
+            gaussian(2.5, 1.0),
+        ])
+        .unwrap();
+        let single = Partition::new(vec![gaussian(0.0, 1.0)]).unwrap();
+        assert!(widths.uniform.is_none() && spacings.uniform.is_none());
+        assert!(single.uniform.is_none());
     }
 
     #[test]

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::{FuzzyError, Partition};
 
+mod pair;
+
+pub use pair::PairFiring;
+
 /// Up to this many antecedents and regressor entries, Jacobians are summed in local
 /// accumulators (fast path); beyond it, straight into the caller's buffer.
 const FAST_PATH_LIMIT: usize = 8;

@@ -27,8 +27,10 @@
 
 mod common;
 
-use common::{Place, any_near_kink, config, inputs, near_kink, partition, place, rule_base};
-use fuzzy_sets::{Consequent, Firing, Membership, Partition, RuleBase};
+use common::{
+    Place, any_near_kink, config, inputs, near_kink, pair_rule_base, partition, place, rule_base,
+};
+use fuzzy_sets::{Antecedent, Consequent, Firing, Membership, PairFiring, Partition, RuleBase};
 use proptest::prelude::*;
 
 /// Where proptest keeps failing cases of this file.
@@ -591,6 +593,202 @@ proptest! {
             );
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Two antecedents, one output, without the rule grid (`RuleBase::fire_pair`).
+// ---------------------------------------------------------------------------------------------
+
+fn fire_pair(rule_base: &RuleBase, x: &[f64], tolerance: f64) -> PairFiring {
+    let mut firing = rule_base
+        .new_pair_firing()
+        .expect("two antecedents, one output");
+    rule_base.fire_pair(x, tolerance, &mut firing);
+    firing
+}
+
+/// `Σ_e Σ_a |dω_{e,a}/dz_e|`: how much the degree derivatives can amplify the rule outputs.
+fn derivative_mass(firing: &PairFiring) -> f64 {
+    (0..2)
+        .map(|e| firing.derivatives(e).iter().map(|d| d.abs()).sum::<f64>())
+        .sum()
+}
+
+fn pruning_tolerance() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(1e-10), Just(1e-4), Just(0.05)]
+}
+
+proptest! {
+    #![proptest_config(config(128, REGRESSIONS))]
+
+    /// (g) The Jacobian of the pair evaluation against central differences of its output, with
+    /// the tolerance of the module documentation (exact evaluation: pruning makes the kept set,
+    /// and so the function, change with the input).
+    #[test]
+    fn grad_pair_jacobian_matches_differences(rule_base in pair_rule_base(), places in places()) {
+        let x = smooth_inputs!(rule_base, places);
+        let n = rule_base.n_inputs();
+        let firing = fire_pair(&rule_base, &x, 0.0);
+        let mut jac = vec![0.0; n];
+        rule_base.pair_output_and_jacobian(&firing, &mut jac);
+        prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
+        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
+        let mut moved = x.clone();
+        let mut firing_moved = rule_base.new_pair_firing().expect("pair");
+        let mut y = vec![0.0];
+        for j in 0..n {
+            let h = input_step(x[j]);
+            let fd = central_difference(x[j], h, |value, out| {
+                moved[j] = value;
+                rule_base.fire_pair(&moved, 0.0, &mut firing_moved);
+                out[0] = rule_base.pair_output(&firing_moved);
+            }, &mut y);
+            moved[j] = x[j];
+            let (activity, rate, log_size) = rule_base
+                .antecedents()
+                .iter()
+                .find(|a| a.input == j)
+                .map_or((0.0, 0.0, 0.0), |a| partition_scales(&a.partition, x[j]));
+            let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
+            let tolerance = 1e-6 * fd[0].abs()
+                + 1e-6 * (largest_slope[0] + activity * rate * largest_output[0])
+                + 1e-13 * rounding * largest_output[0] / h;
+            prop_assert!(
+                (jac[j] - fd[0]).abs() <= tolerance,
+                "∂y/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
+                j, x, jac[j], fd[0], tolerance
+            );
+        }
+    }
+
+    /// (h) Output, both Jacobians and the features of the pair evaluation equal those of the
+    /// grid evaluation at the same pruning tolerance, up to the summation order.
+    #[test]
+    fn pair_evaluation_matches_the_grid(
+        rule_base in pair_rule_base(),
+        places in places(),
+        tolerance in pruning_tolerance(),
+    ) {
+        let x = inputs(&rule_base, &places);
+        let n = rule_base.n_inputs();
+        let pair = fire_pair(&rule_base, &x, tolerance);
+        let mut grid = rule_base.new_firing();
+        rule_base.fire_pruned(&x, tolerance, &mut grid);
+        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
+        let scale = largest_output[0] * (1.0 + derivative_mass(&pair)) + largest_slope[0];
+        let mut y = [0.0];
+        rule_base.output(&grid, &mut y);
+        let value = rule_base.pair_output(&pair);
+        prop_assert!((value - y[0]).abs() <= 1e-12 * largest_output[0], "{:e} vs {:e}", value, y[0]);
+        let (mut jac_pair, mut jac_grid) = (vec![0.0; n], vec![0.0; n]);
+        let with_jacobian = rule_base.pair_output_and_jacobian(&pair, &mut jac_pair);
+        prop_assert_eq!(with_jacobian.to_bits(), value.to_bits());
+        rule_base.jacobian(&grid, &mut jac_grid);
+        for j in 0..n {
+            prop_assert!(
+                (jac_pair[j] - jac_grid[j]).abs() <= 1e-12 * scale,
+                "∂y/∂x_{}: pair {:e}, grid {:e}", j, jac_pair[j], jac_grid[j]
+            );
+        }
+        let consequent_value = rule_base.pair_output_and_consequent_jacobian(&pair, &mut jac_pair);
+        prop_assert_eq!(consequent_value.to_bits(), value.to_bits());
+        rule_base.consequent_jacobian(&grid, &mut jac_grid);
+        for j in 0..n {
+            prop_assert!(
+                (jac_pair[j] - jac_grid[j]).abs() <= 1e-12 * (largest_slope[0] + 1e-300),
+                "consequent ∂y/∂x_{}: pair {:e}, grid {:e}", j, jac_pair[j], jac_grid[j]
+            );
+        }
+        let (mut features_pair, mut features_grid) =
+            (vec![0.0; rule_base.n_features()], vec![0.0; rule_base.n_features()]);
+        rule_base.add_pair_features(&pair, 0.7, &mut features_pair);
+        rule_base.add_features(&grid, 0.7, &mut features_grid);
+        let largest_regressor = pair.regressor().iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        for (k, (a, b)) in features_pair.iter().zip(&features_grid).enumerate() {
+            prop_assert!(
+                (a - b).abs() <= 1e-14 * largest_regressor,
+                "feature {}: pair {:e}, grid {:e}", k, a, b
+            );
+        }
+    }
+
+    /// (i) Sharing the degrees of one antecedent with another rule base copies them only when
+    /// that rule base computed the same thing, and then gives bit-identical results.
+    #[test]
+    fn pair_sharing_copies_only_the_same_computation(
+        rule_base in pair_rule_base(),
+        other_partition in partition(),
+        places in places(),
+        tolerance in pruning_tolerance(),
+    ) {
+        let x = inputs(&rule_base, &places);
+        let own = fire_pair(&rule_base, &x, tolerance);
+        // The same rule base as source: the copy is the computation itself.
+        let mut shared = rule_base.new_pair_firing().expect("pair");
+        for e in 0..2 {
+            rule_base.fire_pair_sharing(&x, tolerance, &mut shared, Some((e, &rule_base, &own)));
+            prop_assert_eq!(&shared, &own);
+        }
+        // A source whose second antecedent differs, or whose firing was at another input or
+        // tolerance: nothing may be copied.
+        let mut antecedents = rule_base.antecedents().to_vec();
+        antecedents[1] = Antecedent { input: antecedents[1].input, partition: other_partition };
+        let source = RuleBase::new(
+            rule_base.n_inputs(),
+            antecedents,
+            rule_base.consequent().clone(),
+            1,
+        )
+        .expect("valid");
+        let from_other = fire_pair(&source, &x, tolerance);
+        rule_base.fire_pair_sharing(&x, tolerance, &mut shared, Some((1, &source, &from_other)));
+        prop_assert_eq!(&shared, &own);
+        let mut elsewhere = x.clone();
+        elsewhere[rule_base.antecedents()[1].input] += 0.25;
+        let moved = fire_pair(&rule_base, &elsewhere, tolerance);
+        rule_base.fire_pair_sharing(&x, tolerance, &mut shared, Some((1, &rule_base, &moved)));
+        prop_assert_eq!(&shared, &own);
+        let retolerated = fire_pair(&rule_base, &x, tolerance + 1e-3);
+        rule_base.fire_pair_sharing(&x, tolerance, &mut shared, Some((1, &rule_base, &retolerated)));
+        prop_assert_eq!(&shared, &own);
+    }
+}
+
+#[test]
+fn pair_firing_needs_two_antecedents_and_one_output() {
+    let partition = Partition::gaussian_equidistant(0.0, 1.0, 3, 0.1).unwrap();
+    let one = RuleBase::new(
+        2,
+        vec![Antecedent {
+            input: 0,
+            partition: partition.clone(),
+        }],
+        Consequent::Singleton,
+        1,
+    )
+    .unwrap();
+    assert!(one.new_pair_firing().is_err());
+    let two_outputs = RuleBase::new(
+        2,
+        vec![
+            Antecedent {
+                input: 0,
+                partition: partition.clone(),
+            },
+            Antecedent {
+                input: 1,
+                partition,
+            },
+        ],
+        Consequent::Singleton,
+        2,
+    )
+    .unwrap();
+    let error = two_outputs.new_pair_firing().unwrap_err();
+    assert!(
+        error.to_string().contains("2 antecedents and 1 output"),
+        "{error}"
+    );
 }
 
 proptest! {

@@ -1,6 +1,6 @@
 //! The learner of Algorithm 1: actor, process model and hierarchical critic, updated on-line.
 
-use fuzzy_sets::{Antecedent, Consequent, Firing, Partition, Regressor, RuleBase};
+use fuzzy_sets::{Antecedent, Consequent, Firing, PairFiring, Partition, Regressor, RuleBase};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -15,6 +15,8 @@ use crate::{
 const ANGLE: usize = 0;
 /// Index of the angular velocity in the state.
 const VELOCITY: usize = 1;
+/// Index of the φ̇ antecedent among a critic's antecedents `[φ - c_j, φ̇]`.
+const VELOCITY_ANTECEDENT: usize = 1;
 /// Index of the model input `u` in the model's input vector `[φ, φ̇, u]`.
 const MODEL_INPUT: usize = 2;
 /// Relative difference between the applied and the commanded compensation above which the
@@ -52,8 +54,8 @@ struct Buffers {
     actor_next: Firing,
     actor_greedy: Firing,
     model: Firing,
-    critic_now: Vec<Firing>,
-    critic_next: Vec<Firing>,
+    critic_now: Vec<PairFiring>,
+    critic_next: Vec<PairFiring>,
     aggregation: Vec<f64>,
     aggregation_derivative: Vec<f64>,
     next_values: Vec<f64>,
@@ -146,13 +148,23 @@ impl Learner {
                 _ => unreachable!("the reference partition is Gaussian"),
             })
             .collect();
+        let critic_firings = || {
+            state
+                .critics
+                .iter()
+                .map(|c| {
+                    c.new_pair_firing()
+                        .map_err(|e| LearnerError::config("critic", e.to_string()))
+                })
+                .collect::<Result<Vec<_>, _>>()
+        };
         let buffers = Buffers {
             actor_now: state.actor.new_firing(),
             actor_next: state.actor.new_firing(),
             actor_greedy: state.actor.new_firing(),
             model: state.model.new_firing(),
-            critic_now: state.critics.iter().map(RuleBase::new_firing).collect(),
-            critic_next: state.critics.iter().map(RuleBase::new_firing).collect(),
+            critic_now: critic_firings()?,
+            critic_next: critic_firings()?,
             aggregation: vec![0.0; state.critics.len()],
             aggregation_derivative: vec![0.0; state.critics.len()],
             next_values: vec![0.0; state.critics.len()],
@@ -329,7 +341,7 @@ impl Learner {
                 self.buffers.centers[j],
             ));
             let trace = &mut self.state.traces[j * n_features..][..n_features];
-            let delta = td.update(
+            let delta = td.update_pair(
                 critic,
                 trace,
                 &self.buffers.critic_now[j],
@@ -418,24 +430,24 @@ impl Learner {
             &mut buffers.aggregation,
             &mut buffers.aggregation_derivative,
         );
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let input = [
-                angle_error(config.wrap_angle_error, state[ANGLE], buffers.centers[j]),
-                state[VELOCITY],
-            ];
-            let firing = &mut buffers.critic_next[j];
-            critic.fire_pruned(&input, config.pruning_tolerance, firing);
-            let mut value = [0.0];
-            match config.value_gradient {
-                ValueGradient::Full => {
-                    critic.output_and_jacobian(firing, &mut value, &mut buffers.next_gradients[j])
-                }
+        let critics = &self.state.critics;
+        fire_critics(
+            critics,
+            state,
+            &buffers.centers,
+            config.wrap_angle_error,
+            config.pruning_tolerance,
+            &mut buffers.critic_next,
+        );
+        for (j, critic) in critics.iter().enumerate() {
+            let firing = &buffers.critic_next[j];
+            let gradient = &mut buffers.next_gradients[j];
+            buffers.next_values[j] = match config.value_gradient {
+                ValueGradient::Full => critic.pair_output_and_jacobian(firing, gradient),
                 ValueGradient::ConsequentOnly => {
-                    critic.output(firing, &mut value);
-                    critic.consequent_jacobian(firing, &mut buffers.next_gradients[j]);
+                    critic.pair_output_and_consequent_jacobian(firing, gradient)
                 }
-            }
-            buffers.next_values[j] = value[0];
+            };
         }
     }
 
@@ -459,9 +471,8 @@ impl Learner {
     fn aggregated_td_error(&self, next_state: &[f64; 2]) -> f64 {
         let config = &self.state.config;
         let mut delta = 0.0;
-        let mut now = [0.0];
         for (j, critic) in self.state.critics.iter().enumerate() {
-            critic.output(&self.buffers.critic_now[j], &mut now);
+            let now = [critic.pair_output(&self.buffers.critic_now[j])];
             let next = [self.buffers.next_values[j]];
             let reward = paper_reward(angle_error(
                 config.wrap_angle_error,
@@ -478,21 +489,15 @@ impl Learner {
         self.state
             .actor
             .fire(&state[..1], &mut self.buffers.actor_now);
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let input = [
-                self.angle_error(state[ANGLE], self.buffers.centers[j]),
-                state[VELOCITY],
-            ];
-            critic.fire_pruned(
-                &input,
-                self.state.config.pruning_tolerance,
-                &mut self.buffers.critic_now[j],
-            );
-        }
-    }
-
-    fn angle_error(&self, angle: f64, center: f64) -> f64 {
-        angle_error(self.state.config.wrap_angle_error, angle, center)
+        let config = &self.state.config;
+        fire_critics(
+            &self.state.critics,
+            state,
+            &self.buffers.centers,
+            config.wrap_angle_error,
+            config.pruning_tolerance,
+            &mut self.buffers.critic_now,
+        );
     }
 
     fn bounded_actor_output(&self, firing: &Firing) -> f64 {
@@ -522,6 +527,32 @@ impl<'de> Deserialize<'de> for Learner {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         let state = LearnerState::deserialize(deserializer)?;
         Self::from_state(state).map_err(serde::de::Error::custom)
+    }
+}
+
+/// Fires every critic `W_j` at `(φ - c_j, φ̇)`; critics after the first copy the φ̇ degrees
+/// from the first (the same partition at the same input, which the rule base checks).
+fn fire_critics(
+    critics: &[RuleBase],
+    state: &[f64; 2],
+    centers: &[f64],
+    wrap: bool,
+    tolerance: f64,
+    firings: &mut [PairFiring],
+) {
+    let Some((first, rest)) = firings.split_first_mut() else {
+        return;
+    };
+    let input = |j: usize| [angle_error(wrap, state[ANGLE], centers[j]), state[VELOCITY]];
+    critics[0].fire_pair(&input(0), tolerance, first);
+    for (j, firing) in rest.iter_mut().enumerate() {
+        let j = j + 1;
+        critics[j].fire_pair_sharing(
+            &input(j),
+            tolerance,
+            firing,
+            Some((VELOCITY_ANTECEDENT, &critics[0], first)),
+        );
     }
 }
 

@@ -1,6 +1,6 @@
 //! TD(λ) with eligibility traces for one linear-in-parameters critic, eqs. (4)–(6).
 
-use fuzzy_sets::{Firing, RuleBase};
+use fuzzy_sets::{Firing, PairFiring, RuleBase};
 
 use crate::TraceOrder;
 
@@ -61,6 +61,110 @@ impl TdLambda {
     }
 }
 
+impl TdLambda {
+    /// [`TdLambda::update`] for a critic of two antecedents fired by [`RuleBase::fire_pair`]:
+    /// the same rule, with the trace and the parameters updated in one dense pass whose
+    /// features `μ_a ν_b r_k` (at `θ[(a N_2 + b) P + k]`) are formed on the way, zero outside
+    /// the kept terms. A row `a` with `μ_a = 0` whose trace is all zero (every row, after the
+    /// traces are cleared, until a kept term first reaches it) is skipped: its update would
+    /// leave it as it is.
+    pub fn update_pair(
+        &self,
+        critic: &mut RuleBase,
+        trace: &mut [f64],
+        now: &PairFiring,
+        value_next: f64,
+        reward: f64,
+    ) -> f64 {
+        assert_eq!(trace.len(), critic.n_params(), "trace length");
+        let delta = reward + self.discount * value_next - critic.pair_output(now);
+        let decay = self.trace_decay * self.discount;
+        let step = self.learning_rate * delta;
+        let (first, second) = (now.degrees(0), now.degrees(1));
+        let regressor = now.regressor();
+        // The features of one row, `ν_b r_k` at `b P + k`, zero outside the kept terms.
+        let mut row_features = [0.0; ROW_FEATURES_INLINE];
+        let row_len = second.len() * regressor.len();
+        let params = critic.params_mut();
+        if row_len <= ROW_FEATURES_INLINE {
+            let features = &mut row_features[..row_len];
+            for (block, &nu) in features.chunks_exact_mut(regressor.len()).zip(second) {
+                for (f, r) in block.iter_mut().zip(regressor) {
+                    *f = nu * r;
+                }
+            }
+            let rows = params
+                .chunks_exact_mut(row_len)
+                .zip(trace.chunks_exact_mut(row_len));
+            for ((theta, z), &mu) in rows.zip(first) {
+                match self.order {
+                    TraceOrder::Accumulating => accumulate_row(theta, z, features, mu, decay, step),
+                    TraceOrder::Literal => literal_row(theta, z, features, mu, decay, step),
+                }
+            }
+        } else {
+            // Rows too long for the stack buffer: the features formed element by element.
+            let width = regressor.len();
+            let rows = params
+                .chunks_exact_mut(row_len)
+                .zip(trace.chunks_exact_mut(row_len));
+            for ((theta, z), &mu) in rows.zip(first) {
+                for (i, (theta, z)) in theta.iter_mut().zip(z.iter_mut()).enumerate() {
+                    let feature = mu * second[i / width] * regressor[i % width];
+                    match self.order {
+                        TraceOrder::Accumulating => {
+                            *z = decay * *z + feature;
+                            *theta += step * *z;
+                        }
+                        TraceOrder::Literal => {
+                            *theta += step * *z;
+                            *z = decay * *z + feature;
+                        }
+                    }
+                }
+            }
+        }
+        delta
+    }
+}
+
+/// Longest critic row (`N_φ̇ · P` values) whose features [`TdLambda::update_pair`] keeps on the
+/// stack; the paper's is 33.
+const ROW_FEATURES_INLINE: usize = 64;
+
+/// `ζ ← decay ζ + μ f, θ ← θ + step ζ` over one row (contiguous, so the loop vectorises).
+fn accumulate_row(
+    theta: &mut [f64],
+    z: &mut [f64],
+    features: &[f64],
+    mu: f64,
+    decay: f64,
+    step: f64,
+) {
+    if mu == 0.0 && z.iter().all(|&v| v == 0.0) {
+        return;
+    }
+    let n = theta.len();
+    let (z, features) = (&mut z[..n], &features[..n]);
+    for i in 0..n {
+        z[i] = decay * z[i] + mu * features[i];
+        theta[i] += step * z[i];
+    }
+}
+
+/// `θ ← θ + step ζ, ζ ← decay ζ + μ f` over one row.
+fn literal_row(theta: &mut [f64], z: &mut [f64], features: &[f64], mu: f64, decay: f64, step: f64) {
+    if mu == 0.0 && z.iter().all(|&v| v == 0.0) {
+        return;
+    }
+    let n = theta.len();
+    let (z, features) = (&mut z[..n], &features[..n]);
+    for i in 0..n {
+        theta[i] += step * z[i];
+        z[i] = decay * z[i] + mu * features[i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use fuzzy_sets::{Antecedent, Consequent, Partition};
@@ -111,6 +215,97 @@ mod tests {
                 (critic.params()[s], exact)
             })
             .collect()
+    }
+
+    /// The pair pass against the grid update on a 9 × 11 critic with a TS regressor: the same
+    /// TD errors, parameters and traces up to summation order, over a run of transitions,
+    /// pruned and exact, in both trace orders.
+    #[test]
+    fn pair_update_matches_the_grid_update() {
+        use fuzzy_sets::Regressor;
+        let pi = std::f64::consts::PI;
+        let antecedents = vec![
+            Antecedent {
+                input: 0,
+                partition: Partition::gaussian_equidistant(-pi, pi, 9, 0.1).unwrap(),
+            },
+            Antecedent {
+                input: 1,
+                partition: Partition::gaussian_equidistant(-8.0 * pi, 8.0 * pi, 11, 10.0).unwrap(),
+            },
+        ];
+        let consequent = Consequent::TakagiSugeno {
+            regressors: vec![
+                Regressor {
+                    input: 0,
+                    scale: 1.0 / pi,
+                },
+                Regressor {
+                    input: 1,
+                    scale: 1.0 / (8.0 * pi),
+                },
+            ],
+        };
+        for order in [TraceOrder::Accumulating, TraceOrder::Literal] {
+            for tolerance in [0.0, 1e-10] {
+                let mut grid =
+                    RuleBase::new(2, antecedents.clone(), consequent.clone(), 1).unwrap();
+                for (k, p) in grid.params_mut().iter_mut().enumerate() {
+                    *p = (0.37 * k as f64).sin();
+                }
+                let mut pair = grid.clone();
+                let td = TdLambda {
+                    learning_rate: 0.08,
+                    discount: 0.97,
+                    trace_decay: 0.65,
+                    order,
+                };
+                let (mut trace_grid, mut trace_pair) =
+                    (vec![0.0; grid.n_params()], vec![0.0; grid.n_params()]);
+                let (mut now_grid, mut next_grid) = (grid.new_firing(), grid.new_firing());
+                let (mut now_pair, mut next_pair) = (
+                    pair.new_pair_firing().unwrap(),
+                    pair.new_pair_firing().unwrap(),
+                );
+                let state =
+                    |k: usize| [2.5 * (0.11 * k as f64).cos(), 9.0 * (0.07 * k as f64).sin()];
+                grid.fire_pruned(&state(0), tolerance, &mut now_grid);
+                pair.fire_pair(&state(0), tolerance, &mut now_pair);
+                for k in 1..200 {
+                    let x = state(k);
+                    let reward = -x[0].abs();
+                    grid.fire_pruned(&x, tolerance, &mut next_grid);
+                    let mut value_grid = [0.0];
+                    grid.output(&next_grid, &mut value_grid);
+                    pair.fire_pair(&x, tolerance, &mut next_pair);
+                    let value_pair = pair.pair_output(&next_pair);
+                    let d_grid =
+                        td.update(&mut grid, &mut trace_grid, &now_grid, value_grid[0], reward);
+                    let d_pair =
+                        td.update_pair(&mut pair, &mut trace_pair, &now_pair, value_pair, reward);
+                    assert!(
+                        (d_grid - d_pair).abs() < 1e-10,
+                        "step {k}: {d_grid} vs {d_pair}"
+                    );
+                    std::mem::swap(&mut now_grid, &mut next_grid);
+                    std::mem::swap(&mut now_pair, &mut next_pair);
+                }
+                let worst = |a: &[f64], b: &[f64]| {
+                    a.iter()
+                        .zip(b)
+                        .map(|(x, y)| (x - y).abs())
+                        .fold(0.0, f64::max)
+                };
+                assert!(
+                    worst(grid.params(), pair.params()) < 1e-10,
+                    "{order:?} {tolerance}"
+                );
+                assert!(
+                    worst(&trace_grid, &trace_pair) < 1e-12,
+                    "{order:?} {tolerance}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -196,6 +196,42 @@ pub fn rule_base() -> impl Strategy<Value = RuleBase> {
         })
 }
 
+/// A rule base with exactly two antecedents and one output (what [`RuleBase::fire_pair`]
+/// takes) over 2 to 4 inputs, with random parameters of a random magnitude.
+pub fn pair_rule_base() -> impl Strategy<Value = RuleBase> {
+    (2usize..=4)
+        .prop_flat_map(|n_inputs| {
+            (
+                Just(n_inputs),
+                Just((0..n_inputs).collect::<Vec<_>>()).prop_shuffle(),
+                prop::collection::vec(partition(), 2),
+                consequent(n_inputs),
+            )
+        })
+        .prop_map(|(n_inputs, inputs, partitions, consequent)| {
+            let antecedents = inputs
+                .into_iter()
+                .zip(partitions)
+                .map(|(input, partition)| Antecedent { input, partition })
+                .collect();
+            RuleBase::new(n_inputs, antecedents, consequent, 1).expect("valid by construction")
+        })
+        .prop_flat_map(|rule_base| {
+            let n_params = rule_base.n_params();
+            (
+                Just(rule_base),
+                log_uniform(-2.0..2.0),
+                prop::collection::vec(-1.0..1.0f64, n_params),
+            )
+        })
+        .prop_map(|(mut rule_base, magnitude, params)| {
+            for (p, value) in rule_base.params_mut().iter_mut().zip(params) {
+                *p = magnitude * value;
+            }
+            rule_base
+        })
+}
+
 /// Where an input lies relative to the partition that reads it.
 #[derive(Debug, Clone, Copy)]
 pub enum Place {

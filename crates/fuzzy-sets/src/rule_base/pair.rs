@@ -1,0 +1,322 @@
+//! Rule bases of two antecedents and one output evaluated without the rule grid.
+//!
+//! With product conjunction the normalised degree of rule `(a, b)` factorises,
+//! `ω_ab = μ_a ν_b` (per-variable normalised degrees `μ` of the first antecedent and `ν` of the
+//! second), so the output is a sum of bilinear forms in the per-variable degrees:
+//!
+//! `y = Σ_a μ_a Σ_b ν_b β_abᵀ [r; 1] = Σ_a μ_a S_aᵀ [r; 1]`,  `S_a = Σ_b ν_b β_ab`,
+//!
+//! and, with `T_a = Σ_b ν'_b β_ab`, the Jacobian is
+//!
+//! `∂y/∂z_1 = Σ_a μ'_a S_aᵀ[r; 1]`, `∂y/∂z_2 = Σ_a μ_a T_aᵀ[r; 1]`,
+//! `∂y/∂r_k = Σ_a μ_a S_a[k]`.
+//!
+//! A [`PairFiring`] holds only the per-variable degrees; the methods here cost `2 P` multiply-adds
+//! per kept rule for output and Jacobian (`P` regressor entries), against about twice that
+//! and the weight grid for [`super::Firing`]. The results are those of [`RuleBase::fire_pruned`]
+//! and the [`super::Firing`] methods up to rounding (the sums are taken in another order).
+
+use std::ops::Range;
+
+use super::{RuleBase, fixed};
+use crate::FuzzyError;
+
+/// Caller-owned evaluation buffer of a [`RuleBase`] with two antecedents and one output: the
+/// per-variable normalised degrees `μ` and `ν` at the last input given to
+/// [`RuleBase::fire_pair`], their derivatives, the span of kept terms, and the regressor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairFiring {
+    degrees: [Vec<f64>; 2],
+    derivatives: [Vec<f64>; 2],
+    spans: [Range<usize>; 2],
+    /// The antecedent inputs `z_1, z_2` and the tolerance the degrees were computed for.
+    inputs: [f64; 2],
+    tolerance: f64,
+    regressor: Vec<f64>,
+}
+
+impl PairFiring {
+    /// Normalised degrees of antecedent `e` (0 or 1), one per term; 0 for pruned terms.
+    pub fn degrees(&self, e: usize) -> &[f64] {
+        &self.degrees[e]
+    }
+
+    /// Their derivatives with respect to the antecedent input.
+    pub fn derivatives(&self, e: usize) -> &[f64] {
+        &self.derivatives[e]
+    }
+
+    /// The terms of antecedent `e` from the first to the last kept one (every degree outside is
+    /// 0; inside, pruned terms of a non-contiguous selection are 0 as well).
+    pub fn span(&self, e: usize) -> Range<usize> {
+        self.spans[e].clone()
+    }
+
+    /// The regressor `[r; 1]` at the last input (`[1]` for singleton consequents).
+    pub fn regressor(&self) -> &[f64] {
+        &self.regressor
+    }
+}
+
+impl RuleBase {
+    /// A buffer for [`RuleBase::fire_pair`].
+    ///
+    /// Errors: [`FuzzyError::BadStructure`] unless the rule base has exactly two antecedents and
+    /// one output.
+    pub fn new_pair_firing(&self) -> Result<PairFiring, FuzzyError> {
+        if self.antecedents.len() != 2 || self.n_outputs != 1 {
+            return Err(FuzzyError::BadStructure(
+                "pair evaluation needs exactly 2 antecedents and 1 output",
+            ));
+        }
+        let sizes = [0, 1].map(|e| self.antecedents[e].partition.n_terms());
+        Ok(PairFiring {
+            degrees: sizes.map(|n| vec![0.0; n]),
+            derivatives: sizes.map(|n| vec![0.0; n]),
+            spans: sizes.map(|n| 0..n),
+            inputs: [f64::NAN; 2],
+            tolerance: f64::NAN,
+            regressor: vec![0.0; self.regressor_len()],
+        })
+    }
+
+    /// The per-variable degrees at `x`, pruned at `tolerance` as [`RuleBase::fire_pruned`]
+    /// prunes (same kept terms, same error bound), and the regressor.
+    pub fn fire_pair(&self, x: &[f64], tolerance: f64, firing: &mut PairFiring) {
+        self.fire_pair_sharing(x, tolerance, firing, None);
+    }
+
+    /// As [`RuleBase::fire_pair`], but antecedent `e` of `shared = Some((e, source, firing))`
+    /// copies its degrees from `firing` of the rule base `source` when they are the same
+    /// computation: the same partition, the same input value and tolerance. Otherwise it
+    /// computes them. For rule bases that share one antecedent variable (a bank of critics over
+    /// `(φ - c_j, φ̇)` shares φ̇), this evaluates that partition once.
+    pub fn fire_pair_sharing(
+        &self,
+        x: &[f64],
+        tolerance: f64,
+        firing: &mut PairFiring,
+        shared: Option<(usize, &RuleBase, &PairFiring)>,
+    ) {
+        assert_eq!(x.len(), self.n_inputs, "input length");
+        self.check_pair(firing);
+        for (e, antecedent) in self.antecedents.iter().enumerate() {
+            let z = x[antecedent.input];
+            let reusable = shared.filter(|&(shared_e, source, from)| {
+                shared_e == e
+                    && from.inputs[e] == z
+                    && from.tolerance == tolerance
+                    && from.degrees[e].len() == firing.degrees[e].len()
+                    && source.antecedents.get(e).map(|a| &a.partition)
+                        == Some(&antecedent.partition)
+            });
+            if let Some((_, _, from)) = reusable {
+                firing.degrees[e].copy_from_slice(&from.degrees[e]);
+                firing.derivatives[e].copy_from_slice(&from.derivatives[e]);
+                firing.spans[e] = from.spans[e].clone();
+            } else {
+                antecedent.partition.normalized_degrees_pruned(
+                    z,
+                    tolerance,
+                    &mut firing.degrees[e],
+                    &mut firing.derivatives[e],
+                );
+                firing.spans[e] = kept_span(&firing.degrees[e], tolerance);
+            }
+            firing.inputs[e] = z;
+        }
+        firing.tolerance = tolerance;
+        for (out, regressor) in firing.regressor.iter_mut().zip(&self.regressors) {
+            *out = regressor.scale * x[regressor.input];
+        }
+        if let Some(last) = firing.regressor.last_mut() {
+            *last = 1.0;
+        }
+    }
+
+    /// The output `y` from the last [`RuleBase::fire_pair`].
+    pub fn pair_output(&self, firing: &PairFiring) -> f64 {
+        self.check_pair(firing);
+        self.pair_dispatch(firing, Parts::Output, &mut [])
+    }
+
+    /// The output and the exact Jacobian `∂y/∂x` (length `n_inputs`), as
+    /// [`RuleBase::output_and_jacobian`].
+    pub fn pair_output_and_jacobian(&self, firing: &PairFiring, jac: &mut [f64]) -> f64 {
+        self.pair_with_jacobian(firing, Parts::Full, jac)
+    }
+
+    /// The output and the consequent part of the Jacobian, as
+    /// [`RuleBase::consequent_jacobian`].
+    pub fn pair_output_and_consequent_jacobian(&self, firing: &PairFiring, jac: &mut [f64]) -> f64 {
+        self.pair_with_jacobian(firing, Parts::Consequent, jac)
+    }
+
+    /// `out += scale · ∂y/∂θ` (the features `μ_a ν_b r_k` at `θ[(a N_2 + b) P + k]`).
+    pub fn add_pair_features(&self, firing: &PairFiring, scale: f64, out: &mut [f64]) {
+        self.check_pair(firing);
+        assert_eq!(out.len(), self.n_features(), "feature length");
+        let width = self.regressor_len();
+        let n_second = firing.degrees[1].len();
+        let (first, second) = (firing.spans[0].clone(), firing.spans[1].clone());
+        for a in first {
+            let mu = scale * firing.degrees[0][a];
+            for b in second.clone() {
+                let weight = mu * firing.degrees[1][b];
+                let block = &mut out[(a * n_second + b) * width..][..width];
+                for (o, r) in block.iter_mut().zip(&firing.regressor) {
+                    *o += weight * r;
+                }
+            }
+        }
+    }
+
+    fn check_pair(&self, firing: &PairFiring) {
+        assert!(
+            self.antecedents.len() == 2
+                && self.n_outputs == 1
+                && firing.degrees[0].len() == self.antecedents[0].partition.n_terms()
+                && firing.degrees[1].len() == self.antecedents[1].partition.n_terms()
+                && firing.regressor.len() == self.regressor_len(),
+            "pair firing buffer of another rule base"
+        );
+    }
+
+    fn pair_with_jacobian(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
+        self.check_pair(firing);
+        self.jacobian_checked(jac);
+        jac.fill(0.0);
+        self.pair_dispatch(firing, parts, jac)
+    }
+
+    fn pair_dispatch(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
+        match self.regressor_len() {
+            1 => self.pair_sums::<1>(firing, parts, jac),
+            2 => self.pair_sums::<2>(firing, parts, jac),
+            3 => self.pair_sums::<3>(firing, parts, jac),
+            4 => self.pair_sums::<4>(firing, parts, jac),
+            _ => self.pair_sums_dynamic(firing, parts, jac),
+        }
+    }
+
+    /// Returns `y`; unless `parts` is [`Parts::Output`], adds the Jacobian parts asked for
+    /// into `jac` (zeroed by the caller). For a regressor of `W` entries known at compile time.
+    fn pair_sums<const W: usize>(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
+        let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+        let n_second = firing.degrees[1].len();
+        let (first, second) = (firing.spans[0].clone(), firing.spans[1].clone());
+        let (mu, d_mu) = (&firing.degrees[0], &firing.derivatives[0]);
+        let (nu, d_nu) = (
+            &firing.degrees[1][second.clone()],
+            &firing.derivatives[1][second.clone()],
+        );
+        let mut value = 0.0;
+        let mut d_antecedent = [0.0; 2];
+        let mut d_regressor = [0.0; W];
+        for a in first {
+            let row = &self.params[(a * n_second + second.start) * W..][..second.len() * W];
+            let mut s = [0.0; W];
+            let mut t = [0.0; W];
+            if parts == Parts::Full {
+                for ((beta, &n), &dn) in row.chunks_exact(W).zip(nu).zip(d_nu) {
+                    let beta: &[f64; W] = fixed(beta);
+                    for k in 0..W {
+                        s[k] += n * beta[k];
+                        t[k] += dn * beta[k];
+                    }
+                }
+            } else {
+                for (beta, &n) in row.chunks_exact(W).zip(nu) {
+                    let beta: &[f64; W] = fixed(beta);
+                    for k in 0..W {
+                        s[k] += n * beta[k];
+                    }
+                }
+            }
+            let local: f64 = s.iter().zip(regressor).map(|(s, r)| s * r).sum();
+            value += mu[a] * local;
+            if parts == Parts::Output {
+                continue;
+            }
+            if parts == Parts::Full {
+                let local_d: f64 = t.iter().zip(regressor).map(|(t, r)| t * r).sum();
+                d_antecedent[0] += d_mu[a] * local;
+                d_antecedent[1] += mu[a] * local_d;
+            }
+            for (acc, s) in d_regressor.iter_mut().zip(&s) {
+                *acc += mu[a] * s;
+            }
+        }
+        if parts != Parts::Output {
+            self.scatter_jacobian(d_antecedent, &d_regressor, jac);
+        }
+        value
+    }
+
+    /// [`Self::pair_sums`] for regressors of any length: rule by rule, the slopes straight
+    /// into `jac`.
+    fn pair_sums_dynamic(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
+        let width = self.regressor_len();
+        let n_second = firing.degrees[1].len();
+        let (first, second) = (firing.spans[0].clone(), firing.spans[1].clone());
+        let regressor = &firing.regressor;
+        let mut value = 0.0;
+        let mut d_antecedent = [0.0; 2];
+        for a in first {
+            let (mu, d_mu) = (firing.degrees[0][a], firing.derivatives[0][a]);
+            for b in second.clone() {
+                let (nu, d_nu) = (firing.degrees[1][b], firing.derivatives[1][b]);
+                let beta = &self.params[(a * n_second + b) * width..][..width];
+                let local: f64 = beta.iter().zip(regressor).map(|(b, r)| b * r).sum();
+                value += mu * nu * local;
+                if parts == Parts::Full {
+                    d_antecedent[0] += d_mu * nu * local;
+                    d_antecedent[1] += mu * d_nu * local;
+                }
+                if parts != Parts::Output {
+                    for (regressor, b) in self.regressors.iter().zip(beta) {
+                        jac[regressor.input] += mu * nu * b * regressor.scale;
+                    }
+                }
+            }
+        }
+        if parts != Parts::Output {
+            self.scatter_jacobian(d_antecedent, &[], jac);
+        }
+        value
+    }
+
+    /// `jac += ∂y/∂z` at the antecedent inputs and `∂y/∂r_k · scale_k` at the regressor inputs
+    /// (`d_regressor` may be longer than the regressors: its last entry is the constant's).
+    fn scatter_jacobian(&self, d_antecedent: [f64; 2], d_regressor: &[f64], jac: &mut [f64]) {
+        for (antecedent, d) in self.antecedents.iter().zip(d_antecedent) {
+            jac[antecedent.input] += d;
+        }
+        for (regressor, d) in self.regressors.iter().zip(d_regressor) {
+            jac[regressor.input] += d * regressor.scale;
+        }
+    }
+}
+
+/// What a pass computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Parts {
+    Output,
+    Consequent,
+    Full,
+}
+
+/// From the first to the last non-zero degree when pruning (the kept terms), everything when
+/// exact.
+fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
+    if tolerance > 0.0 {
+        let start = degrees.iter().position(|&w| w != 0.0).unwrap_or(0);
+        let end = degrees
+            .iter()
+            .rposition(|&w| w != 0.0)
+            .map_or(degrees.len(), |last| last + 1);
+        start..end.max(start)
+    } else {
+        0..degrees.len()
+    }
+}
