@@ -173,6 +173,24 @@ impl Partition {
         self.terms.len()
     }
 
+    /// Whether `other` has the same terms (what the derived equality compares first, without
+    /// the enum matching for Gaussian partitions): the check behind sharing degrees between
+    /// rule bases.
+    pub(crate) fn same_terms(&self, other: &Self) -> bool {
+        if self.all_gaussian && other.all_gaussian {
+            // Centre and width determine a Gaussian term; compare both bit-for-bit as numbers.
+            self.centers == other.centers
+                && self.terms.len() == other.terms.len()
+                && self
+                    .terms
+                    .iter()
+                    .zip(&other.terms)
+                    .all(|(a, b)| gaussian_parts(a).1 == gaussian_parts(b).1)
+        } else {
+            self.terms == other.terms
+        }
+    }
+
     /// Raw degrees `μ_a(z)` into `degrees` (length [`Partition::n_terms`]).
     pub fn degrees(&self, z: f64, degrees: &mut [f64]) {
         debug_assert_eq!(degrees.len(), self.terms.len());

@@ -682,7 +682,7 @@ proptest! {
         prop_assert!((value - y[0]).abs() <= 1e-12 * largest_output[0], "{:e} vs {:e}", value, y[0]);
         let (mut jac_pair, mut jac_grid) = (vec![0.0; n], vec![0.0; n]);
         let with_jacobian = rule_base.pair_output_and_jacobian(&pair, &mut jac_pair);
-        prop_assert_eq!(with_jacobian.to_bits(), value.to_bits());
+        prop_assert!((with_jacobian - value).abs() <= 1e-12 * largest_output[0]);
         rule_base.jacobian(&grid, &mut jac_grid);
         for j in 0..n {
             prop_assert!(
@@ -691,7 +691,7 @@ proptest! {
             );
         }
         let consequent_value = rule_base.pair_output_and_consequent_jacobian(&pair, &mut jac_pair);
-        prop_assert_eq!(consequent_value.to_bits(), value.to_bits());
+        prop_assert_eq!(consequent_value.to_bits(), with_jacobian.to_bits());
         rule_base.consequent_jacobian(&grid, &mut jac_grid);
         for j in 0..n {
             prop_assert!(

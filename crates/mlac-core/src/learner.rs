@@ -7,8 +7,8 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
-    TdLambda, ValueGradient, paper_reward,
+    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, PairTransition,
+    RegressorScaling, TdLambda, ValueGradient, paper_reward,
 };
 
 /// Index of the angle in the state `[φ, φ̇]`.
@@ -59,6 +59,8 @@ struct Buffers {
     aggregation: Vec<f64>,
     aggregation_derivative: Vec<f64>,
     next_values: Vec<f64>,
+    /// `W_j(x_k)` with the current parameters (kept up to date by the TD updates).
+    now_values: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
     centers: Vec<f64>,
     reference: Partition,
@@ -168,6 +170,7 @@ impl Learner {
             aggregation: vec![0.0; state.critics.len()],
             aggregation_derivative: vec![0.0; state.critics.len()],
             next_values: vec![0.0; state.critics.len()],
+            now_values: vec![0.0; state.critics.len()],
             next_gradients: vec![[0.0; 2]; state.critics.len()],
             centers,
             reference,
@@ -341,14 +344,16 @@ impl Learner {
                 self.buffers.centers[j],
             ));
             let trace = &mut self.state.traces[j * n_features..][..n_features];
-            let delta = td.update_pair(
-                critic,
-                trace,
-                &self.buffers.critic_now[j],
-                self.buffers.next_values[j],
+            let transition = PairTransition {
+                now: &self.buffers.critic_now[j],
+                value_now: self.buffers.now_values[j],
+                next: &self.buffers.critic_next[j],
+                value_next: self.buffers.next_values[j],
                 reward,
-            );
-            if !delta.is_finite() {
+            };
+            let update = td.update_pair(critic, trace, transition);
+            self.buffers.now_values[j] = update.value_next;
+            if !(update.delta.is_finite() && update.value_next.is_finite()) {
                 return Err(LearnerError::NonFinite {
                     location: format!("critic {j} TD error"),
                     step,
@@ -471,15 +476,14 @@ impl Learner {
     fn aggregated_td_error(&self, next_state: &[f64; 2]) -> f64 {
         let config = &self.state.config;
         let mut delta = 0.0;
-        for (j, critic) in self.state.critics.iter().enumerate() {
-            let now = [critic.pair_output(&self.buffers.critic_now[j])];
-            let next = [self.buffers.next_values[j]];
+        for j in 0..self.state.critics.len() {
+            let (now, next) = (self.buffers.now_values[j], self.buffers.next_values[j]);
             let reward = paper_reward(angle_error(
                 config.wrap_angle_error,
                 next_state[ANGLE],
                 self.buffers.centers[j],
             ));
-            delta += self.buffers.aggregation[j] * (reward + config.discount * next[0] - now[0]);
+            delta += self.buffers.aggregation[j] * (reward + config.discount * next - now);
         }
         delta
     }
@@ -498,6 +502,15 @@ impl Learner {
             config.pruning_tolerance,
             &mut self.buffers.critic_now,
         );
+        for ((value, critic), firing) in self
+            .buffers
+            .now_values
+            .iter_mut()
+            .zip(&self.state.critics)
+            .zip(&self.buffers.critic_now)
+        {
+            *value = critic.pair_output(firing);
+        }
     }
 
     fn bounded_actor_output(&self, firing: &Firing) -> f64 {

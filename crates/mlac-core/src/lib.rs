@@ -47,4 +47,4 @@ pub use config::{
 pub use error::LearnerError;
 pub use learner::Learner;
 pub use reward::paper_reward;
-pub use td::TdLambda;
+pub use td::{PairTransition, PairUpdate, TdLambda};

@@ -61,76 +61,81 @@ impl TdLambda {
     }
 }
 
+/// One transition `x_k → x_{k+1}` of a two-antecedent critic, for [`TdLambda::update_pair`].
+#[derive(Debug, Clone, Copy)]
+pub struct PairTransition<'a> {
+    /// The critic fired at `x_k`.
+    pub now: &'a PairFiring,
+    /// `W(x_k)` with the current parameters (the last update's [`PairUpdate::value_next`], or
+    /// `critic.pair_output(now)`).
+    pub value_now: f64,
+    /// The critic fired at `x_{k+1}`.
+    pub next: &'a PairFiring,
+    /// `W(x_{k+1})` with the current parameters.
+    pub value_next: f64,
+    /// `r_{k+1}`.
+    pub reward: f64,
+}
+
+/// What [`TdLambda::update_pair`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairUpdate {
+    /// The TD error `δ_k`, from the parameters before the update.
+    pub delta: f64,
+    /// `W(x_{k+1})` with the updated parameters: the next transition's `value_now`.
+    pub value_next: f64,
+}
+
 impl TdLambda {
-    /// [`TdLambda::update`] for a critic of two antecedents fired by [`RuleBase::fire_pair`]:
-    /// the same rule, with the trace and the parameters updated in one dense pass whose
-    /// features `μ_a ν_b r_k` (at `θ[(a N_2 + b) P + k]`) are formed on the way, zero outside
-    /// the kept terms. A row `a` with `μ_a = 0` whose trace is all zero (every row, after the
-    /// traces are cleared, until a kept term first reaches it) is skipped: its update would
-    /// leave it as it is.
+    /// [`TdLambda::update`] for a critic of two antecedents fired by [`RuleBase::fire_pair`],
+    /// in one pass over the parameter rows: each row's trace and parameters are updated with
+    /// the features `μ_a ν_b r_k` of `x_k` (zero outside the kept terms), and, while the row is
+    /// at hand, its contribution to `W(x_{k+1})` under the new parameters is added up. A row
+    /// with `μ_a = 0` at both states whose trace is all zero (every row, after the traces are
+    /// cleared, until a kept term first reaches it) is skipped: the update would leave it as
+    /// it is.
     pub fn update_pair(
         &self,
         critic: &mut RuleBase,
         trace: &mut [f64],
-        now: &PairFiring,
-        value_next: f64,
-        reward: f64,
-    ) -> f64 {
+        transition: PairTransition<'_>,
+    ) -> PairUpdate {
         assert_eq!(trace.len(), critic.n_params(), "trace length");
-        let delta = reward + self.discount * value_next - critic.pair_output(now);
+        let PairTransition {
+            now,
+            value_now,
+            next,
+            value_next,
+            reward,
+        } = transition;
+        let delta = reward + self.discount * value_next - value_now;
         let decay = self.trace_decay * self.discount;
         let step = self.learning_rate * delta;
-        let (first, second) = (now.degrees(0), now.degrees(1));
-        let regressor = now.regressor();
-        // The features of one row, `ν_b r_k` at `b P + k`, zero outside the kept terms.
-        let mut row_features = [0.0; ROW_FEATURES_INLINE];
-        let row_len = second.len() * regressor.len();
-        let params = critic.params_mut();
-        if row_len <= ROW_FEATURES_INLINE {
-            let features = &mut row_features[..row_len];
-            for (block, &nu) in features.chunks_exact_mut(regressor.len()).zip(second) {
-                for (f, r) in block.iter_mut().zip(regressor) {
-                    *f = nu * r;
-                }
+        let features = now.row_features();
+        let row_len = features.len();
+        let rows = critic
+            .params_mut()
+            .chunks_exact_mut(row_len)
+            .zip(trace.chunks_exact_mut(row_len));
+        let mut updated_next = 0.0;
+        for (((theta, z), &mu), &mu_next) in rows.zip(now.degrees(0)).zip(next.degrees(0)) {
+            if mu == 0.0 && mu_next == 0.0 && z.iter().all(|&v| v == 0.0) {
+                continue;
             }
-            let rows = params
-                .chunks_exact_mut(row_len)
-                .zip(trace.chunks_exact_mut(row_len));
-            for ((theta, z), &mu) in rows.zip(first) {
-                match self.order {
-                    TraceOrder::Accumulating => accumulate_row(theta, z, features, mu, decay, step),
-                    TraceOrder::Literal => literal_row(theta, z, features, mu, decay, step),
-                }
+            match self.order {
+                TraceOrder::Accumulating => accumulate_row(theta, z, features, mu, decay, step),
+                TraceOrder::Literal => literal_row(theta, z, features, mu, decay, step),
             }
-        } else {
-            // Rows too long for the stack buffer: the features formed element by element.
-            let width = regressor.len();
-            let rows = params
-                .chunks_exact_mut(row_len)
-                .zip(trace.chunks_exact_mut(row_len));
-            for ((theta, z), &mu) in rows.zip(first) {
-                for (i, (theta, z)) in theta.iter_mut().zip(z.iter_mut()).enumerate() {
-                    let feature = mu * second[i / width] * regressor[i % width];
-                    match self.order {
-                        TraceOrder::Accumulating => {
-                            *z = decay * *z + feature;
-                            *theta += step * *z;
-                        }
-                        TraceOrder::Literal => {
-                            *theta += step * *z;
-                            *z = decay * *z + feature;
-                        }
-                    }
-                }
+            if mu_next != 0.0 {
+                updated_next += mu_next * next.row_value(theta);
             }
         }
-        delta
+        PairUpdate {
+            delta,
+            value_next: updated_next,
+        }
     }
 }
-
-/// Longest critic row (`N_φ̇ · P` values) whose features [`TdLambda::update_pair`] keeps on the
-/// stack; the paper's is 33.
-const ROW_FEATURES_INLINE: usize = 64;
 
 /// `ζ ← decay ζ + μ f, θ ← θ + step ζ` over one row (contiguous, so the loop vectorises).
 fn accumulate_row(
@@ -141,9 +146,6 @@ fn accumulate_row(
     decay: f64,
     step: f64,
 ) {
-    if mu == 0.0 && z.iter().all(|&v| v == 0.0) {
-        return;
-    }
     let n = theta.len();
     let (z, features) = (&mut z[..n], &features[..n]);
     for i in 0..n {
@@ -154,9 +156,6 @@ fn accumulate_row(
 
 /// `θ ← θ + step ζ, ζ ← decay ζ + μ f` over one row.
 fn literal_row(theta: &mut [f64], z: &mut [f64], features: &[f64], mu: f64, decay: f64, step: f64) {
-    if mu == 0.0 && z.iter().all(|&v| v == 0.0) {
-        return;
-    }
     let n = theta.len();
     let (z, features) = (&mut z[..n], &features[..n]);
     for i in 0..n {
@@ -281,11 +280,24 @@ mod tests {
                     let value_pair = pair.pair_output(&next_pair);
                     let d_grid =
                         td.update(&mut grid, &mut trace_grid, &now_grid, value_grid[0], reward);
-                    let d_pair =
-                        td.update_pair(&mut pair, &mut trace_pair, &now_pair, value_pair, reward);
+                    let transition = PairTransition {
+                        now: &now_pair,
+                        value_now: pair.pair_output(&now_pair),
+                        next: &next_pair,
+                        value_next: value_pair,
+                        reward,
+                    };
+                    let update = td.update_pair(&mut pair, &mut trace_pair, transition);
+                    let d_pair = update.delta;
                     assert!(
                         (d_grid - d_pair).abs() < 1e-10,
                         "step {k}: {d_grid} vs {d_pair}"
+                    );
+                    let updated = pair.pair_output(&next_pair);
+                    assert!(
+                        (update.value_next - updated).abs() <= 1e-12 * (1.0 + updated.abs()),
+                        "step {k}: fused {} vs {updated}",
+                        update.value_next
                     );
                     std::mem::swap(&mut now_grid, &mut next_grid);
                     std::mem::swap(&mut now_pair, &mut next_pair);

@@ -33,6 +33,9 @@ pub struct PairFiring {
     inputs: [f64; 2],
     tolerance: f64,
     regressor: Vec<f64>,
+    /// `ν_b r_k` at `b P + k`: with `μ_a`, the features of row `a` (see
+    /// [`PairFiring::row_features`]).
+    row_features: Vec<f64>,
 }
 
 impl PairFiring {
@@ -56,6 +59,44 @@ impl PairFiring {
     pub fn regressor(&self) -> &[f64] {
         &self.regressor
     }
+
+    /// `ν_b r_k` at `b P + k` (length `N_2 P`, zero outside the kept terms): the features of
+    /// row `a` of the parameters are `μ_a` times these,
+    /// `∂y/∂θ[(a N_2 + b) P + k] = μ_a · row_features[b P + k]`, and the output is
+    /// `Σ_a μ_a ⟨θ_a, row_features⟩` with `θ_a = θ[a N_2 P .. (a + 1) N_2 P]`.
+    pub fn row_features(&self) -> &[f64] {
+        &self.row_features
+    }
+
+    /// `⟨θ_a, row_features⟩` for one row `θ_a` of the parameters (length `N_2 P`), over the
+    /// kept terms of the second antecedent: the output is `Σ_a μ_a row_value(θ_a)`.
+    pub fn row_value(&self, row: &[f64]) -> f64 {
+        assert_eq!(row.len(), self.row_features.len(), "row length");
+        let width = self.regressor.len();
+        let kept = self.spans[1].start * width..self.spans[1].end * width;
+        dot(&row[kept.clone()], &self.row_features[kept])
+    }
+}
+
+/// `⟨a, b⟩` over the common length with four partial sums (which the compiler keeps in vector
+/// registers; a single running sum would serialise the additions).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut partial = [0.0; 4];
+    let (blocks_a, blocks_b) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = blocks_a
+        .remainder()
+        .iter()
+        .zip(blocks_b.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in blocks_a.zip(blocks_b) {
+        for k in 0..4 {
+            partial[k] += x[k] * y[k];
+        }
+    }
+    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
 }
 
 impl RuleBase {
@@ -77,6 +118,7 @@ impl RuleBase {
             inputs: [f64::NAN; 2],
             tolerance: f64::NAN,
             regressor: vec![0.0; self.regressor_len()],
+            row_features: vec![0.0; sizes[1] * self.regressor_len()],
         })
     }
 
@@ -107,8 +149,10 @@ impl RuleBase {
                     && from.inputs[e] == z
                     && from.tolerance == tolerance
                     && from.degrees[e].len() == firing.degrees[e].len()
-                    && source.antecedents.get(e).map(|a| &a.partition)
-                        == Some(&antecedent.partition)
+                    && source
+                        .antecedents
+                        .get(e)
+                        .is_some_and(|a| a.partition.same_terms(&antecedent.partition))
             });
             if let Some((_, _, from)) = reusable {
                 firing.degrees[e].copy_from_slice(&from.degrees[e]);
@@ -132,12 +176,28 @@ impl RuleBase {
         if let Some(last) = firing.regressor.last_mut() {
             *last = 1.0;
         }
+        let width = firing.regressor.len();
+        for (block, &nu) in firing
+            .row_features
+            .chunks_exact_mut(width)
+            .zip(&firing.degrees[1])
+        {
+            for (f, r) in block.iter_mut().zip(&firing.regressor) {
+                *f = nu * r;
+            }
+        }
     }
 
     /// The output `y` from the last [`RuleBase::fire_pair`].
     pub fn pair_output(&self, firing: &PairFiring) -> f64 {
         self.check_pair(firing);
-        self.pair_dispatch(firing, Parts::Output, &mut [])
+        let row_len = firing.row_features.len();
+        firing.spans[0]
+            .clone()
+            .map(|a| {
+                firing.degrees[0][a] * firing.row_value(&self.params[a * row_len..][..row_len])
+            })
+            .sum()
     }
 
     /// The output and the exact Jacobian `∂y/∂x` (length `n_inputs`), as
