@@ -1,16 +1,14 @@
-//! Ablations: the configuration with one implementation choice of the learner changed at a
-//! time, run on the same seeds, so that the report states the measured effect of each choice
+//! Ablations: the configuration with one implementation choice (of the learner, or of the
+//! simulation) changed at a time, run on the same seeds, so that the report states the measured effect of each choice
 //! (`docs/paper-deviations.md` argues for them).
 
-use mlac_core::{
-    Algorithm, LearnerConfig, ModelInit, ModelInput, RegressorScaling, TraceOrder, ValueGradient,
-};
+use mlac_core::{Algorithm, ModelInit, ModelInput, RegressorScaling, TraceOrder, ValueGradient};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::analysis::{Summary, analyse};
 use crate::experiment::run_experiment;
-use crate::{NoObserver, RunnerError, Setup};
+use crate::{ExperimentConfig, NoObserver, RunnerError, Setup};
 
 /// Which ablations a reproduction runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,76 +31,82 @@ pub struct Ablation {
     /// True where the preset departs from a literal reading of the paper and this ablation is
     /// the literal reading; false where the paper is silent and this is the other option.
     pub literal_paper: bool,
-    apply: fn(&mut LearnerConfig),
+    apply: fn(&mut ExperimentConfig),
 }
 
 /// Every ablation, the literal readings of the paper first.
-pub const ABLATIONS: [Ablation; 11] = [
+pub const ABLATIONS: [Ablation; 12] = [
     Ablation {
         name: "raw-critic-regressor",
         description: "critic consequents in the raw regressor [phi - c_j, phi_dot, 1] with Table 2's alpha_c",
         literal_paper: true,
-        apply: |c| c.critic.regressor = RegressorScaling::Raw,
+        apply: |c| c.learner.critic.regressor = RegressorScaling::Raw,
     },
     Ablation {
         name: "literal-trace-order",
         description: "Algorithm 1 lines 15-16 literally: parameters updated before the trace takes the current gradient",
         literal_paper: true,
-        apply: |c| c.trace_order = TraceOrder::Literal,
+        apply: |c| c.learner.trace_order = TraceOrder::Literal,
     },
     Ablation {
         name: "no-pruning",
         description: "every critic rule evaluated (pruning_tolerance = 0)",
         literal_paper: true,
-        apply: |c| c.pruning_tolerance = 0.0,
+        apply: |c| c.learner.pruning_tolerance = 0.0,
     },
     Ablation {
         name: "domain-model-regressor",
         description: "process-model regressor scaled to its domain",
         literal_paper: false,
-        apply: |c| c.model.regressor = RegressorScaling::Domain,
+        apply: |c| c.learner.model.regressor = RegressorScaling::Domain,
     },
     Ablation {
         name: "commanded-model-input",
         description: "process model fed the commanded compensation (before saturation)",
         literal_paper: false,
-        apply: |c| c.model_input = ModelInput::Commanded,
+        apply: |c| c.learner.model_input = ModelInput::Commanded,
     },
     Ablation {
         name: "no-angle-wrap",
         description: "phi - c_j not wrapped into [-pi, pi)",
         literal_paper: false,
-        apply: |c| c.wrap_angle_error = false,
+        apply: |c| c.learner.wrap_angle_error = false,
     },
     Ablation {
         name: "consequent-only-value-gradient",
         description: "grad_x V from the consequent slopes only (membership derivative dropped)",
         literal_paper: false,
-        apply: |c| c.value_gradient = ValueGradient::ConsequentOnly,
+        apply: |c| c.learner.value_gradient = ValueGradient::ConsequentOnly,
     },
     Ablation {
         name: "standard-actor-critic",
         description: "actor moved by delta * du * grad_theta pi (eq. (8)) instead of through the model",
         literal_paper: false,
-        apply: |c| c.algorithm = Algorithm::StandardActorCritic,
+        apply: |c| c.learner.algorithm = Algorithm::StandardActorCritic,
     },
     Ablation {
         name: "traces-kept-across-trials",
         description: "eligibility traces not cleared at the start of a trial",
         literal_paper: false,
-        apply: |c| c.reset_traces_each_trial = false,
+        apply: |c| c.learner.reset_traces_each_trial = false,
     },
     Ablation {
         name: "actor-update-when-clipped",
         description: "actor also updated on samples where saturation clipped the compensation",
         literal_paper: false,
-        apply: |c| c.actor_update_when_clipped = true,
+        apply: |c| c.learner.actor_update_when_clipped = true,
     },
     Ablation {
         name: "zero-model-prior",
         description: "process model starts at zero instead of the kinematic prior",
         literal_paper: false,
-        apply: |c| c.model.initial = ModelInit::Zero,
+        apply: |c| c.learner.model.initial = ModelInit::Zero,
+    },
+    Ablation {
+        name: "fine-integration",
+        description: "the arm integrated with 16 RK4 substeps per sample instead of 4",
+        literal_paper: false,
+        apply: |c| c.plant.substeps = 16,
     },
 ];
 
@@ -188,7 +192,7 @@ pub fn run_ablations(
     let mut results = Vec::new();
     for ablation in selected(set) {
         let mut config = setup.config().clone();
-        (ablation.apply)(&mut config.learner);
+        (ablation.apply)(&mut config);
         let variant = Setup::new(config)?;
         let experiments = variant.config().experiment.experiments;
         let records = pool.install(|| {
@@ -213,7 +217,7 @@ pub fn run_ablations(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{ConfigFormat, ExperimentConfig};
+    use crate::ConfigFormat;
 
     #[test]
     fn every_ablation_has_its_ready_made_configuration_in_docs() {
@@ -223,7 +227,7 @@ mod tests {
             let text = std::fs::read_to_string(&path)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             let mut expected = ExperimentConfig::paper();
-            (ablation.apply)(&mut expected.learner);
+            (ablation.apply)(&mut expected);
             assert_eq!(
                 ExperimentConfig::parse(&text, ConfigFormat::Json).unwrap(),
                 expected,
@@ -236,10 +240,12 @@ mod tests {
     #[test]
     fn every_ablation_changes_the_preset_and_stays_valid() {
         for ablation in &ABLATIONS {
-            let mut config = LearnerConfig::paper();
+            let mut config = ExperimentConfig::paper();
             (ablation.apply)(&mut config);
-            assert_ne!(config, LearnerConfig::paper(), "{}", ablation.name);
-            assert_eq!(config.validate(), Ok(()), "{}", ablation.name);
+            assert_ne!(config, ExperimentConfig::paper(), "{}", ablation.name);
+            if let Err(error) = Setup::new(config) {
+                panic!("{}: {error}", ablation.name);
+            }
         }
         assert_eq!(selected(AblationSet::None).count(), 0);
         assert_eq!(

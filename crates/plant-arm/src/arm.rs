@@ -317,7 +317,7 @@ mod tests {
     /// be switched off with a valid torque constant, so K = 1e-9 N m/A makes
     /// it 1e-18 N m s: its dissipation (below 1e-16 W) is far below the
     /// tolerance. The swing from phi = 0.3 passes the bottom at ~14 rad/s;
-    /// RK4 is not symplectic, so energy drifts as h^4: 4.2e-9 of M g l over
+    /// RK4 is not symplectic, so energy drifts as h^4: 2.8e-6 of M g l over
     /// these 6 s with the default substeps.
     #[test]
     fn unforced_undamped_arm_conserves_energy() {
@@ -341,7 +341,7 @@ mod tests {
         assert!(max_speed > 10.0, "the test must exercise a fast swing");
         let energy_scale = arm.gravity_torque(PI / 2.0);
         assert!(
-            max_drift < 1e-8 * energy_scale,
+            max_drift < 5e-6 * energy_scale,
             "relative energy drift {}",
             max_drift / energy_scale
         );
@@ -380,24 +380,21 @@ mod tests {
 
     /// The figures quoted in the crate docs for [`DEFAULT_SUBSTEPS`].
     #[test]
-    fn default_substeps_meet_1e_8_rad_in_closed_loop() {
+    fn default_substeps_meet_1e_6_rad_in_closed_loop() {
         let (angle_error, velocity_error) = closed_loop_error(DEFAULT_SUBSTEPS);
-        assert!(angle_error <= 1e-8, "angle error {angle_error:e} rad");
+        assert!(angle_error <= 1e-6, "angle error {angle_error:e} rad");
         // Keeps the figures in the crate docs true.
         assert!(
-            (2.5e-9..2.9e-9).contains(&angle_error),
+            (6.5e-7..7.0e-7).contains(&angle_error),
             "angle error {angle_error:e} rad: update the crate docs"
         );
         assert!(
-            (2.1e-8..2.5e-8).contains(&velocity_error),
+            (5.6e-6..6.0e-6).contains(&velocity_error),
             "velocity error {velocity_error:e} rad/s: update the crate docs"
         );
-        // Fewer substeps would leave no margin below 1e-8 rad.
-        let (angle_error_12, _) = closed_loop_error(12);
-        assert!(
-            angle_error_12 > 0.8e-8,
-            "12 substeps: {angle_error_12:e} rad"
-        );
+        // One substep fewer would not meet 1e-6 rad.
+        let (angle_error_3, _) = closed_loop_error(DEFAULT_SUBSTEPS - 1);
+        assert!(angle_error_3 > 1e-6, "3 substeps: {angle_error_3:e} rad");
     }
 
     proptest! {

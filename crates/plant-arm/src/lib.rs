@@ -15,20 +15,19 @@
 //! integration makes a sample a deterministic, allocation-free function of
 //! `(state, input)`, which a learning experiment of 240 000 samples needs.
 //!
-//! Accuracy of [`DEFAULT_SUBSTEPS`] = 16 (h = 1.875 ms): over 1.8 s
-//! closed-loop trials of Table 2's PD (Kp = 5, Kd = 0.5, saturated at
-//! +-10 V) from `[pi, 0]` to references 0, 0.5, 1, pi/2, 2, 2.5, 3 and pi rad,
-//! the largest state error against the same loop with 256 substeps is
-//! 2.7e-9 rad in angle (at reference 0, the worst case; 1.3e-9 rad at pi/2)
-//! and 2.3e-8 rad/s in velocity, measured by the test
-//! `default_substeps_meet_1e_8_rad_in_closed_loop`. The error falls as
-//! substeps^-4: 12 substeps give 8.5e-9 rad (no margin), 14 give 4.6e-9 rad,
-//! 8 give 4.3e-8 rad. With N(0, 9) V exploration added to the PD (one fixed
-//! noise sequence, measured once, not part of the tests) the worst case at
-//! 16 substeps was 3.1e-9 rad. One sample costs 64 evaluations of eq. (11);
-//! the `arm_rk4_step` bench measured medians of 1.15 us per sample at 16
-//! substeps against 0.57 us at 8 and 4.7 us at 64 in the same run (cost
-//! linear in substeps), so 240 000 samples take about 0.3 s.
+//! Accuracy of [`DEFAULT_SUBSTEPS`] = 4 (h = 7.5 ms): over 1.8 s closed-loop
+//! trials of Table 2's PD (Kp = 5, Kd = 0.5, saturated at +-10 V) from
+//! `[pi, 0]` to references 0, 0.5, 1, pi/2, 2, 2.5, 3 and pi rad, the largest
+//! state error against the same loop with 64 substeps is 6.8e-7 rad in angle
+//! and 5.8e-6 rad/s in velocity, measured by the test
+//! `default_substeps_meet_1e_6_rad_in_closed_loop`. The error falls as
+//! substeps^-4: 3 substeps give 2.1e-6 rad, 8 give 4.3e-8 rad, 16 give
+//! 2.7e-9 rad. 1e-6 rad is four orders of magnitude below the smallest
+//! steady-state error the reproduction reports (about 0.03 rad) and 1500
+//! times below the resolution of a 12-bit encoder (1.5e-3 rad); the
+//! `fine-integration` ablation of the runner measures the reproduction with
+//! 16 substeps. One sample costs 16 evaluations of eq. (11) (one `sin` each);
+//! the cost is linear in the substeps (`arm_rk4_step` bench).
 //!
 //! ```
 //! use plant_arm::{Arm, ArmParams, Plant, Rk4, PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS};
@@ -62,8 +61,8 @@ pub const PAPER_SAMPLE_PERIOD: f64 = 0.03;
 
 /// Default RK4 substeps per sample: the smallest count whose closed-loop
 /// state error over a 1.8 s PD trial at [`PAPER_SAMPLE_PERIOD`] stays below
-/// 1e-8 rad with margin (see the crate docs for the measured figure).
-pub const DEFAULT_SUBSTEPS: usize = 16;
+/// 1e-6 rad (see the crate docs for the measured figure and the reason).
+pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// A continuous-time plant `dx/dt = f(x, u)` with a scalar input.
 ///
