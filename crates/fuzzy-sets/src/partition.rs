@@ -56,7 +56,7 @@ impl Uniform {
     /// (which every partition built by [`Partition::gaussian_equidistant`] meets).
     fn detect(centers: &[f64], inv_widths: &[f64]) -> Option<Self> {
         let n = centers.len();
-        if n < 2 || inv_widths.iter().any(|&w| w != inv_widths[0]) {
+        if n < 2 || n > i32::MAX as usize || inv_widths.iter().any(|&w| w != inv_widths[0]) {
             return None;
         }
         let (first, last) = (centers[0], centers[n - 1]);
@@ -173,21 +173,15 @@ impl Partition {
         self.terms.len()
     }
 
-    /// Whether `other` has the same terms (what the derived equality compares first, without
-    /// the enum matching for Gaussian partitions): the check behind sharing degrees between
-    /// rule bases.
-    pub(crate) fn same_terms(&self, other: &Self) -> bool {
-        if self.all_gaussian && other.all_gaussian {
-            // Centre and width determine a Gaussian term; compare both bit-for-bit as numbers.
-            self.centers == other.centers
-                && self.terms.len() == other.terms.len()
-                && self
-                    .terms
-                    .iter()
-                    .zip(&other.terms)
-                    .all(|(a, b)| gaussian_parts(a).1 == gaussian_parts(b).1)
-        } else {
-            self.terms == other.terms
+    /// Whether `other` computes the same normalised degrees as `self` for every input and
+    /// tolerance, which is what sharing degrees between rule bases needs. Two [`Uniform`]
+    /// partitions compute from their grid alone (first centre, spacing, width, number of
+    /// terms), so those are compared; other partitions compare their terms.
+    pub(crate) fn computes_like(&self, other: &Self) -> bool {
+        match (&self.uniform, &other.uniform) {
+            (Some(a), Some(b)) => a == b && self.terms.len() == other.terms.len(),
+            (None, None) => self.terms == other.terms,
+            _ => false,
         }
     }
 
@@ -320,7 +314,11 @@ impl Partition {
         };
         degrees.fill(0.0);
         derivatives.fill(0.0);
-        let distance = z - self.centers[nearest];
+        // The grid's own centres (within 8 ε (|c_0| + |c_{n-1}|) of the given ones), so that
+        // the degrees depend on the grid alone (see `computes_like`).
+        // (An index fits an i32; the signed conversion is one instruction.)
+        let center = |a: usize| uniform.first + f64::from(a as i32) * uniform.spacing;
+        let distance = z - center(nearest);
         let half_step = 0.5 * uniform.spacing * uniform.inv_width;
         // Between the nearest term and its neighbours the exponents are at most 0.
         let (mut low, mut high) = (nearest, nearest + 1);
@@ -352,16 +350,13 @@ impl Partition {
         }
         let inv = 1.0 / sum;
         let mut mean_center = 0.0;
-        for (w, c) in degrees[low..high].iter_mut().zip(&self.centers[low..high]) {
+        let (kept, kept_derivatives) = (&mut degrees[low..high], &mut derivatives[low..high]);
+        for (k, w) in kept.iter_mut().enumerate() {
             *w *= inv;
-            mean_center += *w * c;
+            mean_center += *w * center(low + k);
         }
-        for ((d, w), c) in derivatives[low..high]
-            .iter_mut()
-            .zip(&degrees[low..high])
-            .zip(&self.centers[low..high])
-        {
-            *d = *w * (c - mean_center) * uniform.inv_width;
+        for (k, (d, w)) in kept_derivatives.iter_mut().zip(kept.iter()).enumerate() {
+            *d = *w * (center(low + k) - mean_center) * uniform.inv_width;
         }
     }
 
@@ -717,6 +712,21 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn partitions_compute_alike_only_when_their_degrees_agree() {
+        let grid = |n, width| Partition::gaussian_equidistant(-1.0, 1.0, n, width).unwrap();
+        assert!(grid(5, 0.1).computes_like(&grid(5, 0.1)));
+        assert!(!grid(5, 0.1).computes_like(&grid(5, 0.2)));
+        assert!(!grid(5, 0.1).computes_like(&grid(6, 0.1)));
+        let gaussian = |center, width| Membership::gaussian(center, width).unwrap();
+        let mixed = || Partition::new(vec![gaussian(0.0, 1.0), gaussian(1.0, 2.0)]).unwrap();
+        assert!(mixed().computes_like(&mixed()));
+        assert!(!mixed().computes_like(&grid(2, 1.0)));
+        let triangles = Partition::triangular_equidistant(-1.0, 1.0, 5).unwrap();
+        assert!(triangles.computes_like(&triangles.clone()));
+        assert!(!triangles.computes_like(&grid(5, 0.1)));
     }
 
     #[test]

@@ -130,7 +130,8 @@ impl RuleBase {
 
     /// As [`RuleBase::fire_pair`], but antecedent `e` of `shared = Some((e, source, firing))`
     /// copies its degrees from `firing` of the rule base `source` when they are the same
-    /// computation: the same partition, the same input value and tolerance. Otherwise it
+    /// computation: partitions that compute alike (equal terms, or for equidistant Gaussians of
+    /// one width the same grid), the same input value and tolerance. Otherwise it
     /// computes them. For rule bases that share one antecedent variable (a bank of critics over
     /// `(φ - c_j, φ̇)` shares φ̇), this evaluates that partition once.
     pub fn fire_pair_sharing(
@@ -152,7 +153,7 @@ impl RuleBase {
                     && source
                         .antecedents
                         .get(e)
-                        .is_some_and(|a| a.partition.same_terms(&antecedent.partition))
+                        .is_some_and(|a| a.partition.computes_like(&antecedent.partition))
             });
             if let Some((_, _, from)) = reusable {
                 firing.degrees[e].copy_from_slice(&from.degrees[e]);
