@@ -109,35 +109,100 @@ impl TdLambda {
             reward,
         } = transition;
         let delta = reward + self.discount * value_next - value_now;
-        let decay = self.trace_decay * self.discount;
-        let step = self.learning_rate * delta;
+        let pass = RowPass {
+            order: self.order,
+            decay: self.trace_decay * self.discount,
+            step: self.learning_rate * delta,
+            now,
+            next,
+        };
+        let value_next = pass.run_dispatched(critic.params_mut(), trace, wide_vectors());
+        PairUpdate { delta, value_next }
+    }
+}
+
+/// Whether the row passes may use 256-bit vectors (AVX2, detected at run time and cached by
+/// std). The element-wise arithmetic and the order of every sum are fixed by the source, and
+/// no multiply-add is fused, so both paths give the same bits.
+fn wide_vectors() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The row loop of [`TdLambda::update_pair`].
+struct RowPass<'a> {
+    order: TraceOrder,
+    decay: f64,
+    step: f64,
+    now: &'a PairFiring,
+    next: &'a PairFiring,
+}
+
+impl RowPass<'_> {
+    /// [`RowPass::run`], compiled for AVX2 when `wide` (which the caller has detected). The
+    /// workspace's one use of `unsafe`: calling a function compiled for a CPU feature.
+    #[allow(unsafe_code)]
+    fn run_dispatched(&self, params: &mut [f64], trace: &mut [f64], wide: bool) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+            return unsafe { self.run_avx2(params, trace) };
+        }
+        let _ = wide;
+        self.run(params, trace)
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn run_avx2(&self, params: &mut [f64], trace: &mut [f64]) -> f64 {
+        self.run(params, trace)
+    }
+
+    /// Updates every row and returns `W(x_{k+1})` under the new parameters.
+    #[inline(always)]
+    fn run(&self, params: &mut [f64], trace: &mut [f64]) -> f64 {
+        let (now, next) = (self.now, self.next);
         let features = now.row_features();
         let row_len = features.len();
-        let rows = critic
-            .params_mut()
+        let rows = params
             .chunks_exact_mut(row_len)
             .zip(trace.chunks_exact_mut(row_len));
         let mut updated_next = 0.0;
         for (((theta, z), &mu), &mu_next) in rows.zip(now.degrees(0)).zip(next.degrees(0)) {
-            if mu == 0.0 && mu_next == 0.0 && z.iter().all(|&v| v == 0.0) {
+            if mu == 0.0 && mu_next == 0.0 && all_zero(z) {
                 continue;
             }
             match self.order {
-                TraceOrder::Accumulating => accumulate_row(theta, z, features, mu, decay, step),
-                TraceOrder::Literal => literal_row(theta, z, features, mu, decay, step),
+                TraceOrder::Accumulating => {
+                    accumulate_row(theta, z, features, mu, self.decay, self.step)
+                }
+                TraceOrder::Literal => literal_row(theta, z, features, mu, self.decay, self.step),
             }
             if mu_next != 0.0 {
                 updated_next += mu_next * next.row_value(theta);
             }
         }
-        PairUpdate {
-            delta,
-            value_next: updated_next,
-        }
+        updated_next
     }
 }
 
+/// Whether every entry is `±0` (an OR of the bits without the sign, which vectorises).
+#[inline(always)]
+fn all_zero(values: &[f64]) -> bool {
+    values.iter().fold(0u64, |acc, v| acc | (v.to_bits() << 1)) == 0
+}
+
 /// `ζ ← decay ζ + μ f, θ ← θ + step ζ` over one row (contiguous, so the loop vectorises).
+#[inline(always)]
 fn accumulate_row(
     theta: &mut [f64],
     z: &mut [f64],
@@ -155,6 +220,7 @@ fn accumulate_row(
 }
 
 /// `θ ← θ + step ζ, ζ ← decay ζ + μ f` over one row.
+#[inline(always)]
 fn literal_row(theta: &mut [f64], z: &mut [f64], features: &[f64], mu: f64, decay: f64, step: f64) {
     let n = theta.len();
     let (z, features) = (&mut z[..n], &features[..n]);
@@ -317,6 +383,58 @@ mod tests {
                     "{order:?} {tolerance}"
                 );
             }
+        }
+    }
+
+    /// The AVX2 and the baseline row passes give the same bits (on a CPU without AVX2 both
+    /// runs take the baseline path and the test compares it with itself).
+    #[test]
+    fn wide_and_baseline_row_passes_agree_bit_for_bit() {
+        let pi = std::f64::consts::PI;
+        let antecedents = vec![
+            Antecedent {
+                input: 0,
+                partition: Partition::gaussian_equidistant(-pi, pi, 9, 0.1).unwrap(),
+            },
+            Antecedent {
+                input: 1,
+                partition: Partition::gaussian_equidistant(-8.0 * pi, 8.0 * pi, 11, 10.0).unwrap(),
+            },
+        ];
+        let consequent = Consequent::TakagiSugeno {
+            regressors: vec![fuzzy_sets::Regressor::raw(0), fuzzy_sets::Regressor::raw(1)],
+        };
+        let mut critic = RuleBase::new(2, antecedents, consequent, 1).unwrap();
+        for (k, p) in critic.params_mut().iter_mut().enumerate() {
+            *p = (0.61 * k as f64).cos();
+        }
+        let (mut now, mut next) = (
+            critic.new_pair_firing().unwrap(),
+            critic.new_pair_firing().unwrap(),
+        );
+        for order in [TraceOrder::Accumulating, TraceOrder::Literal] {
+            let mut results = Vec::new();
+            for wide in [false, wide_vectors()] {
+                let mut params = critic.params().to_vec();
+                let mut trace: Vec<f64> = (0..params.len()).map(|k| (k % 7) as f64 * 0.1).collect();
+                let mut values = Vec::new();
+                for k in 0..50 {
+                    let x = |k: usize| [2.0 * (0.3 * k as f64).sin(), 7.0 * (0.2 * k as f64).cos()];
+                    critic.fire_pair(&x(k), 1e-10, &mut now);
+                    critic.fire_pair(&x(k + 1), 1e-10, &mut next);
+                    let pass = RowPass {
+                        order,
+                        decay: 0.63,
+                        step: 0.01 * (k as f64 - 20.0),
+                        now: &now,
+                        next: &next,
+                    };
+                    values.push(pass.run_dispatched(&mut params, &mut trace, wide).to_bits());
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                results.push((values, bits(&params), bits(&trace)));
+            }
+            assert_eq!(results[0], results[1], "{order:?}");
         }
     }
 

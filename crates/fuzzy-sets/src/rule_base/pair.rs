@@ -70,6 +70,7 @@ impl PairFiring {
 
     /// `⟨θ_a, row_features⟩` for one row `θ_a` of the parameters (length `N_2 P`), over the
     /// kept terms of the second antecedent: the output is `Σ_a μ_a row_value(θ_a)`.
+    #[inline(always)]
     pub fn row_value(&self, row: &[f64]) -> f64 {
         assert_eq!(row.len(), self.row_features.len(), "row length");
         let width = self.regressor.len();
@@ -80,6 +81,7 @@ impl PairFiring {
 
 /// `⟨a, b⟩` over the common length with four partial sums (which the compiler keeps in vector
 /// registers; a single running sum would serialise the additions).
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
