@@ -37,9 +37,10 @@ pub struct Partition {
 /// A partition of `n ≥ 2` Gaussians of one width `s2` on equidistant centres
 /// `c_a ≈ c_0 + a Δ`. The log-degrees `l_a = -(z - c_a)² / (2 s2)` then have constant second
 /// differences, `l_{a+1} - 2 l_a + l_{a-1} = -Δ² / s2`, so relative to the nearest term `m` the
-/// degrees follow from two exponentials and products:
+/// degrees follow from one exponential and products:
 /// `e_{m±1} = ρ_±`, `e_{m±(k+1)} = e_{m±k} ρ_± q^k` with `q = exp(-Δ² / s2)` and
-/// `ρ_± = exp(-Δ (Δ ∓ 2 d_m) / (2 s2))`, `d_m = z - c_m`. The walk outwards stops at the first
+/// `ρ_± = exp(-Δ (Δ ∓ 2 d_m) / (2 s2))`, `d_m = z - c_m`, and `ρ_- = q / ρ_+` (one exponential
+/// per evaluation). The walk outwards stops at the first
 /// term below the pruning tolerance (the degrees fall monotonically away from `m`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Uniform {
@@ -325,7 +326,14 @@ impl Partition {
         degrees[nearest] = 1.0;
         let mut sum = 1.0;
         let mut degree = 1.0;
-        let mut ratio = (half_step * (2.0 * distance - uniform.spacing)).exp();
+        // Only the directions with terms need their ratio; inside, `ρ_+ ρ_- = q` and
+        // `ρ_+ ∈ [q, 1]`, so one exponential gives both unless `ρ_+` underflows.
+        let up = (nearest + 1 < n).then(|| (half_step * (2.0 * distance - uniform.spacing)).exp());
+        let down = (nearest > 0).then(|| match up {
+            Some(up) if up >= f64::MIN_POSITIVE => uniform.ratio_step / up,
+            _ => (-half_step * (2.0 * distance + uniform.spacing)).exp(),
+        });
+        let mut ratio = up.unwrap_or(0.0);
         while high < n {
             degree *= ratio;
             if degree < cutoff || degree == 0.0 {
@@ -337,7 +345,7 @@ impl Partition {
             high += 1;
         }
         degree = 1.0;
-        ratio = (-half_step * (2.0 * distance + uniform.spacing)).exp();
+        ratio = down.unwrap_or(0.0);
         while low > 0 {
             degree *= ratio;
             if degree < cutoff || degree == 0.0 {

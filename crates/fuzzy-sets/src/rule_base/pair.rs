@@ -179,15 +179,12 @@ impl RuleBase {
         if let Some(last) = firing.regressor.last_mut() {
             *last = 1.0;
         }
-        let width = firing.regressor.len();
-        for (block, &nu) in firing
-            .row_features
-            .chunks_exact_mut(width)
-            .zip(&firing.degrees[1])
-        {
-            for (f, r) in block.iter_mut().zip(&firing.regressor) {
-                *f = nu * r;
-            }
+        match firing.regressor.len() {
+            1 => row_features::<1>(firing),
+            2 => row_features::<2>(firing),
+            3 => row_features::<3>(firing),
+            4 => row_features::<4>(firing),
+            _ => row_features::<0>(firing),
         }
     }
 
@@ -367,6 +364,32 @@ enum Parts {
     Output,
     Consequent,
     Full,
+}
+
+/// `row_features[b P + k] = ν_b r_k`, for `P = W` known at compile time or any for `W = 0`.
+fn row_features<const W: usize>(firing: &mut PairFiring) {
+    let PairFiring {
+        degrees,
+        regressor,
+        row_features,
+        ..
+    } = firing;
+    if W == 0 {
+        let width = regressor.len();
+        for (block, &nu) in row_features.chunks_exact_mut(width).zip(&degrees[1]) {
+            for (f, r) in block.iter_mut().zip(regressor.iter()) {
+                *f = nu * r;
+            }
+        }
+        return;
+    }
+    let regressor: &[f64; W] = fixed(&regressor[..W]);
+    for (block, &nu) in row_features.chunks_exact_mut(W).zip(&degrees[1]) {
+        let block: &mut [f64; W] = super::fixed_mut(block);
+        for k in 0..W {
+            block[k] = nu * regressor[k];
+        }
+    }
 }
 
 /// From the first to the last non-zero degree when pruning (the kept terms), everything when
