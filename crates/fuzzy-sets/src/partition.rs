@@ -178,6 +178,7 @@ impl Partition {
     /// tolerance, which is what sharing degrees between rule bases needs. Two [`Uniform`]
     /// partitions compute from their grid alone (first centre, spacing, width, number of
     /// terms), so those are compared; other partitions compare their terms.
+    #[inline]
     pub(crate) fn computes_like(&self, other: &Self) -> bool {
         match (&self.uniform, &other.uniform) {
             (Some(a), Some(b)) => a == b && self.terms.len() == other.terms.len(),
@@ -197,6 +198,7 @@ impl Partition {
     /// Normalised degrees `ω_a(z)` and their derivatives `dω_a/dz` (each of length
     /// [`Partition::n_terms`]); see the type's documentation for the behaviour far outside.
     /// A NaN input gives NaN degrees.
+    #[inline]
     pub fn normalized_degrees(&self, z: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
         self.normalized_degrees_pruned(z, 0.0, degrees, derivatives);
     }
@@ -208,6 +210,7 @@ impl Partition {
     /// `n_terms · tolerance` in the exact normalisation. Other partitions drop the terms below
     /// `tolerance` without renormalising. The largest term is always kept. `tolerance = 0` is
     /// exact.
+    #[inline]
     pub fn normalized_degrees_pruned(
         &self,
         z: f64,
@@ -250,6 +253,7 @@ impl Partition {
     /// Softmax of the log-degrees `l_a = -(z - c_a)² / (2 s2_a)`;
     /// `dω_a/dz = ω_a (g_a - Σ_b ω_b g_b)` with `g_a = dl_a/dz = -(z - c_a) / s2_a`. Far out,
     /// where the `l_a` lose their precision, [`Partition::normalized_gaussian_far`] takes over.
+    #[inline]
     fn normalized_gaussian(
         &self,
         z: f64,
@@ -290,6 +294,7 @@ impl Partition {
     /// `dω_a/dz = ω_a (c_a - Σ_b ω_b c_b) / s2` (the log-degree slopes differ by
     /// `(c_a - c_b) / s2`, which stays exact far out where `z - c_a` rounds alike). Terms with
     /// relative degree `e_a < cutoff` are 0; `cutoff ≤ 1`, so `m` is always kept.
+    #[inline]
     fn normalized_uniform(
         &self,
         uniform: &Uniform,

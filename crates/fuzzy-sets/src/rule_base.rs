@@ -220,6 +220,7 @@ impl RuleBase {
     }
 
     /// Length `P` of the regressor `[r; 1]`.
+    #[inline]
     pub fn regressor_len(&self) -> usize {
         self.regressors.len() + 1
     }
@@ -279,6 +280,7 @@ impl RuleBase {
 
     /// Computes the degrees of fulfilment of every rule at `x`, their derivatives and the
     /// regressor, into `firing`. Exact: every rule is kept.
+    #[inline]
     pub fn fire(&self, x: &[f64], firing: &mut Firing) {
         self.fire_pruned(x, 0.0, firing);
     }
@@ -288,6 +290,7 @@ impl RuleBase {
     /// of each variable), and so only the rules built from them. With `ε = Σ_e N_e · tolerance`
     /// (the most weight the dropped rules can carry) the output is within
     /// `2 ε / (1 - ε) · max_i |β_iᵀ[r; 1]|` of the exact one. `tolerance = 0` is exact.
+    #[inline]
     pub fn fire_pruned(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         assert_eq!(
@@ -328,6 +331,7 @@ impl RuleBase {
     /// Expands the grid of active terms one antecedent at a time (first antecedent slowest),
     /// carrying each rule's weight `ω_k = Π_e ω_{e,a_e}` and its derivatives
     /// `∂ω_k/∂z_e = ω'_{e,a_e} Π_{e' ≠ e} ω_{e',a_e'}`. In place, within the buffers' capacity.
+    #[inline]
     fn enumerate_rules(&self, firing: &mut Firing) {
         let n_antecedents = self.antecedents.len();
         let Firing {
@@ -420,6 +424,7 @@ impl RuleBase {
 
     /// Output `y` and Jacobian `∂y/∂x` in one pass (see [`RuleBase::output`] and
     /// [`RuleBase::jacobian`]); cheaper than calling both.
+    #[inline]
     pub fn output_and_jacobian(&self, firing: &Firing, y: &mut [f64], jac: &mut [f64]) {
         assert_eq!(y.len(), self.n_outputs, "output length");
         self.jacobian_checked(jac);
@@ -431,15 +436,18 @@ impl RuleBase {
         }
     }
 
+    #[inline]
     fn fast_path(&self) -> bool {
         self.antecedents.len() <= FAST_PATH_LIMIT && self.regressors.len() <= FAST_PATH_LIMIT
     }
 
+    #[inline]
     fn jacobian_checked(&self, jac: &[f64]) {
         assert_eq!(jac.len(), self.n_outputs * self.n_inputs, "jacobian length");
     }
 
     /// Output `y = Σ_i ω_i β_iᵀ [r; 1]` (length `m`) from the last `fire`.
+    #[inline]
     pub fn output(&self, firing: &Firing, y: &mut [f64]) {
         assert_eq!(y.len(), self.n_outputs, "output length");
         self.accumulate(firing, y, None);
@@ -447,6 +455,7 @@ impl RuleBase {
 
     /// One pass over the active rules per output: the output and, if asked, the Jacobian
     /// parts, summed in local accumulators and scattered into `jac` at the end.
+    #[inline]
     fn accumulate(&self, firing: &Firing, y: &mut [f64], jac: Option<(&mut [f64], JacobianParts)>) {
         match self.regressor_len() {
             1 => self.accumulate_with::<1>(firing, y, jac),
@@ -569,6 +578,7 @@ impl RuleBase {
     }
 
     /// [`RuleBase::fire`] then [`RuleBase::output`].
+    #[inline]
     pub fn evaluate(&self, x: &[f64], firing: &mut Firing, y: &mut [f64]) {
         self.fire(x, firing);
         self.output(firing, y);
@@ -599,6 +609,7 @@ impl RuleBase {
 
     /// Gradient step in place: `θ += step · Σ_o w_o ∂y_o/∂θ` (eq. (7) and eq. (9) of the paper
     /// are of this form).
+    #[inline]
     pub fn update_params(&mut self, firing: &Firing, output_weights: &[f64], step: f64) {
         add_param_gradient(
             firing,
@@ -723,6 +734,7 @@ enum JacobianParts {
     ConsequentOnly,
 }
 
+#[inline]
 fn add_param_gradient(
     firing: &Firing,
     n_outputs: usize,
@@ -817,6 +829,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+#[inline]
 fn regressor_len(consequent: &Consequent) -> usize {
     match consequent {
         Consequent::Singleton => 1,

@@ -64,6 +64,9 @@ struct Buffers {
     next_gradients: Vec<[f64; 2]>,
     centers: Vec<f64>,
     reference: Partition,
+    /// Whether this CPU runs the 256-bit code paths (AVX2); they give the same bits as the
+    /// baseline ones.
+    wide: bool,
 }
 
 /// The model-learning actor-critic compensator of Algorithm 1, for a plant with state
@@ -174,6 +177,7 @@ impl Learner {
             next_gradients: vec![[0.0; 2]; state.critics.len()],
             centers,
             reference,
+            wide: crate::td::wide_vectors(),
         };
         let mut learner = Self { state, buffers };
         if let Some(trial) = learner.state.trial {
@@ -253,6 +257,44 @@ impl Learner {
     /// [`LearnerError::NonFinite`] naming the first quantity that became NaN or infinite (the
     /// learner should then be discarded).
     pub fn step(
+        &mut self,
+        next_state: &[f64; 2],
+        reference: &[f64; 2],
+        applied_compensation: f64,
+    ) -> Result<f64, LearnerError> {
+        self.step_dispatched(next_state, reference, applied_compensation)
+    }
+
+    /// [`Learner::step_impl`], compiled for AVX2 when the CPU has it (see `Buffers::wide`).
+    /// Calling a function compiled for a CPU feature is `unsafe`.
+    #[allow(unsafe_code)]
+    fn step_dispatched(
+        &mut self,
+        next_state: &[f64; 2],
+        reference: &[f64; 2],
+        applied_compensation: f64,
+    ) -> Result<f64, LearnerError> {
+        #[cfg(target_arch = "x86_64")]
+        if self.buffers.wide {
+            // SAFETY: `wide` is set only where `wide_vectors` detected AVX2 on this CPU.
+            return unsafe { self.step_avx2(next_state, reference, applied_compensation) };
+        }
+        self.step_impl(next_state, reference, applied_compensation)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(
+        &mut self,
+        next_state: &[f64; 2],
+        reference: &[f64; 2],
+        applied_compensation: f64,
+    ) -> Result<f64, LearnerError> {
+        self.step_impl(next_state, reference, applied_compensation)
+    }
+
+    #[inline(always)]
+    fn step_impl(
         &mut self,
         next_state: &[f64; 2],
         reference: &[f64; 2],
@@ -351,7 +393,7 @@ impl Learner {
                 value_next: self.buffers.next_values[j],
                 reward,
             };
-            let update = td.update_pair(critic, trace, transition);
+            let update = td.update_pair_with(critic, trace, transition, self.buffers.wide);
             self.buffers.now_values[j] = update.value_next;
             if !(update.delta.is_finite() && update.value_next.is_finite()) {
                 return Err(LearnerError::NonFinite {
@@ -427,6 +469,7 @@ impl Learner {
 
     /// Fires every critic at `state` into the `critic_next` buffers and records its value and
     /// gradient there (parameters as they are now), and the aggregation weights `ν_j(φ_r)`.
+    #[inline(always)]
     fn evaluate_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
         let config = &self.state.config;
         let buffers = &mut self.buffers;
@@ -458,6 +501,7 @@ impl Learner {
 
     /// `∇ₓV(x - x_r, x_r) = Σ_j ν_j(φ_r) ∇W_j(x - c_j)` from [`Self::evaluate_critics_next`]
     /// (the wrap of `φ - c_j` has derivative 1 wherever it is differentiable).
+    #[inline(always)]
     fn aggregated_value_gradient(&self) -> [f64; 2] {
         let mut gradient = [0.0; 2];
         for (nu, g) in self
@@ -513,6 +557,7 @@ impl Learner {
         }
     }
 
+    #[inline(always)]
     fn bounded_actor_output(&self, firing: &Firing) -> f64 {
         let mut y = [0.0];
         self.state.actor.output(firing, &mut y);
@@ -524,6 +569,7 @@ impl Learner {
         }
     }
 
+    #[inline(always)]
     fn draw_exploration(&mut self) -> f64 {
         let z: f64 = self.state.rng.sample(StandardNormal);
         self.state.config.exploration_variance.sqrt() * z
@@ -545,6 +591,7 @@ impl<'de> Deserialize<'de> for Learner {
 
 /// Fires every critic `W_j` at `(φ - c_j, φ̇)`; critics after the first copy the φ̇ degrees
 /// from the first (the same partition at the same input, which the rule base checks).
+#[inline(always)]
 fn fire_critics(
     critics: &[RuleBase],
     state: &[f64; 2],
@@ -708,4 +755,35 @@ fn same_structure(a: &RuleBase, b: &RuleBase) -> bool {
         && a.antecedents() == b.antecedents()
         && a.consequent() == b.consequent()
         && a.n_params() == b.n_params()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 build of a step and the baseline one give the same learner, bit for bit (on a
+    /// CPU without AVX2 both learners take the baseline path).
+    #[test]
+    fn wide_and_baseline_steps_give_the_same_learner() {
+        let run = |wide: bool| {
+            let mut learner = Learner::new(LearnerConfig::paper(), 11).unwrap();
+            learner.buffers.wide = wide && crate::td::wide_vectors();
+            for trial in 0..4 {
+                let reference = [0.4 + 0.6 * trial as f64, 0.0];
+                let mut state = [std::f64::consts::PI, 0.0];
+                let mut compensation = learner.begin_trial(&state, &reference).unwrap();
+                for k in 0..60 {
+                    let velocity = 0.9 * state[1] - 2.0 * (state[0] - reference[0])
+                        + 0.05 * compensation.clamp(-10.0, 10.0)
+                        + 0.1 * (k as f64).sin();
+                    state = [state[0] + 0.03 * velocity, velocity];
+                    compensation = learner
+                        .step(&state, &reference, compensation.clamp(-10.0, 10.0))
+                        .unwrap();
+                }
+            }
+            serde_json::to_string(&learner).unwrap()
+        };
+        assert_eq!(run(false), run(true));
+    }
 }

@@ -88,17 +88,28 @@ pub struct PairUpdate {
 
 impl TdLambda {
     /// [`TdLambda::update`] for a critic of two antecedents fired by [`RuleBase::fire_pair`],
-    /// in one pass over the parameter rows: each row's trace and parameters are updated with
-    /// the features `μ_a ν_b r_k` of `x_k` (zero outside the kept terms), and, while the row is
-    /// at hand, its contribution to `W(x_{k+1})` under the new parameters is added up. A row
-    /// with `μ_a = 0` at both states whose trace is all zero (every row, after the traces are
-    /// cleared, until a kept term first reaches it) is skipped: the update would leave it as
-    /// it is.
+    /// as one dense pass over the parameters: the trace and the parameters are updated with
+    /// the features of `x_k` ([`PairFiring::features`], zero outside the kept terms), and,
+    /// while each parameter is at hand, `W(x_{k+1})` under the new parameters is summed from
+    /// the features of `x_{k+1}`.
     pub fn update_pair(
         &self,
         critic: &mut RuleBase,
         trace: &mut [f64],
         transition: PairTransition<'_>,
+    ) -> PairUpdate {
+        self.update_pair_with(critic, trace, transition, wide_vectors())
+    }
+
+    /// [`TdLambda::update_pair`] with the vector width decided by the caller (`wide` only where
+    /// [`wide_vectors`] holds).
+    #[inline(always)]
+    pub(crate) fn update_pair_with(
+        &self,
+        critic: &mut RuleBase,
+        trace: &mut [f64],
+        transition: PairTransition<'_>,
+        wide: bool,
     ) -> PairUpdate {
         assert_eq!(trace.len(), critic.n_params(), "trace length");
         let PairTransition {
@@ -109,22 +120,22 @@ impl TdLambda {
             reward,
         } = transition;
         let delta = reward + self.discount * value_next - value_now;
-        let pass = RowPass {
-            order: self.order,
+        let pass = DensePass {
+            literal: self.order == TraceOrder::Literal,
             decay: self.trace_decay * self.discount,
             step: self.learning_rate * delta,
-            now,
-            next,
+            features: now.features(),
+            features_next: next.features(),
         };
-        let value_next = pass.run_dispatched(critic.params_mut(), trace, wide_vectors());
+        let value_next = pass.run_dispatched(critic.params_mut(), trace, wide);
         PairUpdate { delta, value_next }
     }
 }
 
-/// Whether the row passes may use 256-bit vectors (AVX2, detected at run time and cached by
+/// Whether the dense pass may use 256-bit vectors (AVX2, detected at run time and cached by
 /// std). The element-wise arithmetic and the order of every sum are fixed by the source, and
 /// no multiply-add is fused, so both paths give the same bits.
-fn wide_vectors() -> bool {
+pub(crate) fn wide_vectors() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2")
@@ -135,98 +146,137 @@ fn wide_vectors() -> bool {
     }
 }
 
-/// The row loop of [`TdLambda::update_pair`].
-struct RowPass<'a> {
-    order: TraceOrder,
+/// The pass of [`TdLambda::update_pair`] over every parameter `i`, with `f` the features of
+/// `x_k` and `g` those of `x_{k+1}`: accumulating `ζ_i ← decay ζ_i + f_i, θ_i ← θ_i + step ζ_i`,
+/// or literal `θ_i ← θ_i + step ζ_i, ζ_i ← decay ζ_i + f_i`; then `Σ_i θ_i g_i` in the order
+/// [`RuleBase::pair_output`] documents (so the two agree to the bit): four partial sums over
+/// blocks of 4, `(s_0 + s_1) + (s_2 + s_3)`, plus the remainder in order from 0.
+struct DensePass<'a> {
+    literal: bool,
     decay: f64,
     step: f64,
-    now: &'a PairFiring,
-    next: &'a PairFiring,
+    features: &'a [f64],
+    features_next: &'a [f64],
 }
 
-impl RowPass<'_> {
-    /// [`RowPass::run`], compiled for AVX2 when `wide` (which the caller has detected). The
-    /// workspace's one use of `unsafe`: calling a function compiled for a CPU feature.
+impl DensePass<'_> {
+    /// The pass, with 256-bit vectors when `wide` (which the caller has detected). The
+    /// workspace's one use of `unsafe`: calling a function compiled for a CPU feature, and its
+    /// unaligned vector stores.
     #[allow(unsafe_code)]
     fn run_dispatched(&self, params: &mut [f64], trace: &mut [f64], wide: bool) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if wide {
             // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
-            return unsafe { self.run_avx2(params, trace) };
+            return unsafe {
+                if self.literal {
+                    self.run_avx2::<true>(params, trace)
+                } else {
+                    self.run_avx2::<false>(params, trace)
+                }
+            };
         }
         let _ = wide;
-        self.run(params, trace)
+        if self.literal {
+            self.run::<true>(params, trace)
+        } else {
+            self.run::<false>(params, trace)
+        }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2.
+    fn run<const LITERAL: bool>(&self, theta: &mut [f64], z: &mut [f64]) -> f64 {
+        let n = theta.len();
+        let (z, f, g) = (&mut z[..n], &self.features[..n], &self.features_next[..n]);
+        let done = n - n % 4;
+        let mut partial = [0.0; 4];
+        for block in (0..done).step_by(4) {
+            for (k, sum) in partial.iter_mut().enumerate() {
+                let i = block + k;
+                self.element::<LITERAL>(&mut theta[i], &mut z[i], f[i]);
+                *sum += theta[i] * g[i];
+            }
+        }
+        let tail = self.tail::<LITERAL>(&mut theta[done..], &mut z[done..], &f[done..], &g[done..]);
+        (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
+    }
+
+    /// [`DensePass::run`] four parameters at a time in 256-bit registers.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[allow(unsafe_code)]
-    unsafe fn run_avx2(&self, params: &mut [f64], trace: &mut [f64]) -> f64 {
-        self.run(params, trace)
-    }
-
-    /// Updates every row and returns `W(x_{k+1})` under the new parameters.
-    #[inline(always)]
-    fn run(&self, params: &mut [f64], trace: &mut [f64]) -> f64 {
-        let (now, next) = (self.now, self.next);
-        let features = now.row_features();
-        let row_len = features.len();
-        let rows = params
-            .chunks_exact_mut(row_len)
-            .zip(trace.chunks_exact_mut(row_len));
-        let mut updated_next = 0.0;
-        for (((theta, z), &mu), &mu_next) in rows.zip(now.degrees(0)).zip(next.degrees(0)) {
-            if mu == 0.0 && mu_next == 0.0 && all_zero(z) {
-                continue;
-            }
-            match self.order {
-                TraceOrder::Accumulating => {
-                    accumulate_row(theta, z, features, mu, self.decay, self.step)
-                }
-                TraceOrder::Literal => literal_row(theta, z, features, mu, self.decay, self.step),
-            }
-            if mu_next != 0.0 {
-                updated_next += mu_next * next.row_value(theta);
+    fn run_avx2<const LITERAL: bool>(&self, theta: &mut [f64], z: &mut [f64]) -> f64 {
+        use std::arch::x86_64::{
+            _mm_cvtsd_f64, _mm_unpackhi_pd, _mm256_add_pd, _mm256_castpd256_pd128,
+            _mm256_extractf128_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd,
+        };
+        let n = theta.len();
+        let (z, f, g) = (&mut z[..n], &self.features[..n], &self.features_next[..n]);
+        let done = n - n % 4;
+        let (decay, step) = (_mm256_set1_pd(self.decay), _mm256_set1_pd(self.step));
+        let mut partial = _mm256_setzero_pd();
+        let blocks = theta[..done]
+            .chunks_exact_mut(4)
+            .zip(z[..done].chunks_exact_mut(4))
+            .zip(f[..done].chunks_exact(4).zip(g[..done].chunks_exact(4)));
+        for ((t, zz), (f, g)) in blocks {
+            let t4 = _mm256_set_pd(t[3], t[2], t[1], t[0]);
+            let z4 = _mm256_set_pd(zz[3], zz[2], zz[1], zz[0]);
+            let f4 = _mm256_set_pd(f[3], f[2], f[1], f[0]);
+            let g4 = _mm256_set_pd(g[3], g[2], g[1], g[0]);
+            let (t4, z4) = if LITERAL {
+                let t4 = _mm256_add_pd(t4, _mm256_mul_pd(step, z4));
+                (t4, _mm256_add_pd(_mm256_mul_pd(decay, z4), f4))
+            } else {
+                let z4 = _mm256_add_pd(_mm256_mul_pd(decay, z4), f4);
+                (_mm256_add_pd(t4, _mm256_mul_pd(step, z4)), z4)
+            };
+            partial = _mm256_add_pd(partial, _mm256_mul_pd(t4, g4));
+            // SAFETY: `t` and `zz` are chunks of exactly 4 elements.
+            unsafe {
+                _mm256_storeu_pd(t.as_mut_ptr(), t4);
+                _mm256_storeu_pd(zz.as_mut_ptr(), z4);
             }
         }
-        updated_next
+        let (low, high) = (
+            _mm256_castpd256_pd128(partial),
+            _mm256_extractf128_pd::<1>(partial),
+        );
+        let (s0, s1) = (_mm_cvtsd_f64(low), _mm_cvtsd_f64(_mm_unpackhi_pd(low, low)));
+        let (s2, s3) = (
+            _mm_cvtsd_f64(high),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(high, high)),
+        );
+        let tail = self.tail::<LITERAL>(&mut theta[done..], &mut z[done..], &f[done..], &g[done..]);
+        (s0 + s1) + (s2 + s3) + tail
     }
-}
 
-/// Whether every entry is `±0` (an OR of the bits without the sign, which vectorises).
-#[inline(always)]
-fn all_zero(values: &[f64]) -> bool {
-    values.iter().fold(0u64, |acc, v| acc | (v.to_bits() << 1)) == 0
-}
-
-/// `ζ ← decay ζ + μ f, θ ← θ + step ζ` over one row (contiguous, so the loop vectorises).
-#[inline(always)]
-fn accumulate_row(
-    theta: &mut [f64],
-    z: &mut [f64],
-    features: &[f64],
-    mu: f64,
-    decay: f64,
-    step: f64,
-) {
-    let n = theta.len();
-    let (z, features) = (&mut z[..n], &features[..n]);
-    for i in 0..n {
-        z[i] = decay * z[i] + mu * features[i];
-        theta[i] += step * z[i];
+    #[inline(always)]
+    fn element<const LITERAL: bool>(&self, theta: &mut f64, z: &mut f64, f: f64) {
+        if LITERAL {
+            *theta += self.step * *z;
+            *z = self.decay * *z + f;
+        } else {
+            *z = self.decay * *z + f;
+            *theta += self.step * *z;
+        }
     }
-}
 
-/// `θ ← θ + step ζ, ζ ← decay ζ + μ f` over one row.
-#[inline(always)]
-fn literal_row(theta: &mut [f64], z: &mut [f64], features: &[f64], mu: f64, decay: f64, step: f64) {
-    let n = theta.len();
-    let (z, features) = (&mut z[..n], &features[..n]);
-    for i in 0..n {
-        theta[i] += step * z[i];
-        z[i] = decay * z[i] + mu * features[i];
+    /// The last `n mod 4` parameters, one by one; returns their `Σ θ_i g_i` in order.
+    #[inline(always)]
+    fn tail<const LITERAL: bool>(
+        &self,
+        theta: &mut [f64],
+        z: &mut [f64],
+        f: &[f64],
+        g: &[f64],
+    ) -> f64 {
+        let mut sum = 0.0;
+        for (((theta, z), &f), &g) in theta.iter_mut().zip(z).zip(f).zip(g) {
+            self.element::<LITERAL>(theta, z, f);
+            sum += *theta * g;
+        }
+        sum
     }
 }
 
@@ -360,8 +410,9 @@ mod tests {
                         "step {k}: {d_grid} vs {d_pair}"
                     );
                     let updated = pair.pair_output(&next_pair);
+                    // The same products summed in the same order.
                     assert!(
-                        (update.value_next - updated).abs() <= 1e-12 * (1.0 + updated.abs()),
+                        update.value_next.to_bits() == updated.to_bits(),
                         "step {k}: fused {} vs {updated}",
                         update.value_next
                     );
@@ -386,55 +437,38 @@ mod tests {
         }
     }
 
-    /// The AVX2 and the baseline row passes give the same bits (on a CPU without AVX2 both
+    /// The AVX2 and the baseline dense passes give the same bits (on a CPU without AVX2 both
     /// runs take the baseline path and the test compares it with itself).
     #[test]
-    fn wide_and_baseline_row_passes_agree_bit_for_bit() {
-        let pi = std::f64::consts::PI;
-        let antecedents = vec![
-            Antecedent {
-                input: 0,
-                partition: Partition::gaussian_equidistant(-pi, pi, 9, 0.1).unwrap(),
-            },
-            Antecedent {
-                input: 1,
-                partition: Partition::gaussian_equidistant(-8.0 * pi, 8.0 * pi, 11, 10.0).unwrap(),
-            },
-        ];
-        let consequent = Consequent::TakagiSugeno {
-            regressors: vec![fuzzy_sets::Regressor::raw(0), fuzzy_sets::Regressor::raw(1)],
-        };
-        let mut critic = RuleBase::new(2, antecedents, consequent, 1).unwrap();
-        for (k, p) in critic.params_mut().iter_mut().enumerate() {
-            *p = (0.61 * k as f64).cos();
-        }
-        let (mut now, mut next) = (
-            critic.new_pair_firing().unwrap(),
-            critic.new_pair_firing().unwrap(),
-        );
-        for order in [TraceOrder::Accumulating, TraceOrder::Literal] {
-            let mut results = Vec::new();
-            for wide in [false, wide_vectors()] {
-                let mut params = critic.params().to_vec();
-                let mut trace: Vec<f64> = (0..params.len()).map(|k| (k % 7) as f64 * 0.1).collect();
-                let mut values = Vec::new();
-                for k in 0..50 {
-                    let x = |k: usize| [2.0 * (0.3 * k as f64).sin(), 7.0 * (0.2 * k as f64).cos()];
-                    critic.fire_pair(&x(k), 1e-10, &mut now);
-                    critic.fire_pair(&x(k + 1), 1e-10, &mut next);
-                    let pass = RowPass {
-                        order,
-                        decay: 0.63,
-                        step: 0.01 * (k as f64 - 20.0),
-                        now: &now,
-                        next: &next,
-                    };
-                    values.push(pass.run_dispatched(&mut params, &mut trace, wide).to_bits());
+    fn wide_and_baseline_dense_passes_agree_bit_for_bit() {
+        for n in [297, 33, 5, 3, 0] {
+            for literal in [false, true] {
+                let mut results = Vec::new();
+                for wide in [false, wide_vectors()] {
+                    let mut params: Vec<f64> = (0..n).map(|k| (0.61 * k as f64).cos()).collect();
+                    let mut trace: Vec<f64> = (0..n).map(|k| (k % 7) as f64 * 0.1).collect();
+                    let mut values = Vec::new();
+                    for step in 0..50 {
+                        let features: Vec<f64> = (0..n)
+                            .map(|k| (0.3 * (k + step) as f64).sin().max(0.0))
+                            .collect();
+                        let features_next: Vec<f64> = (0..n)
+                            .map(|k| (0.2 * (k + 2 * step) as f64).cos().max(0.0))
+                            .collect();
+                        let pass = DensePass {
+                            literal,
+                            decay: 0.63,
+                            step: 0.01 * (step as f64 - 20.0),
+                            features: &features,
+                            features_next: &features_next,
+                        };
+                        values.push(pass.run_dispatched(&mut params, &mut trace, wide).to_bits());
+                    }
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    results.push((values, bits(&params), bits(&trace)));
                 }
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                results.push((values, bits(&params), bits(&trace)));
+                assert_eq!(results[0], results[1], "n = {n}, literal {literal}");
             }
-            assert_eq!(results[0], results[1], "{order:?}");
         }
     }
 

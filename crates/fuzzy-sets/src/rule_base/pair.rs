@@ -36,26 +36,32 @@ pub struct PairFiring {
     /// `ν_b r_k` at `b P + k`: with `μ_a`, the features of row `a` (see
     /// [`PairFiring::row_features`]).
     row_features: Vec<f64>,
+    /// `∂y/∂θ` in full (see [`PairFiring::features`]).
+    features: Vec<f64>,
 }
 
 impl PairFiring {
     /// Normalised degrees of antecedent `e` (0 or 1), one per term; 0 for pruned terms.
+    #[inline]
     pub fn degrees(&self, e: usize) -> &[f64] {
         &self.degrees[e]
     }
 
     /// Their derivatives with respect to the antecedent input.
+    #[inline]
     pub fn derivatives(&self, e: usize) -> &[f64] {
         &self.derivatives[e]
     }
 
     /// The terms of antecedent `e` from the first to the last kept one (every degree outside is
     /// 0; inside, pruned terms of a non-contiguous selection are 0 as well).
+    #[inline]
     pub fn span(&self, e: usize) -> Range<usize> {
         self.spans[e].clone()
     }
 
     /// The regressor `[r; 1]` at the last input (`[1]` for singleton consequents).
+    #[inline]
     pub fn regressor(&self) -> &[f64] {
         &self.regressor
     }
@@ -64,35 +70,33 @@ impl PairFiring {
     /// row `a` of the parameters are `μ_a` times these,
     /// `∂y/∂θ[(a N_2 + b) P + k] = μ_a · row_features[b P + k]`, and the output is
     /// `Σ_a μ_a ⟨θ_a, row_features⟩` with `θ_a = θ[a N_2 P .. (a + 1) N_2 P]`.
+    #[inline]
     pub fn row_features(&self) -> &[f64] {
         &self.row_features
     }
 
-    /// `⟨θ_a, row_features⟩` for one row `θ_a` of the parameters (length `N_2 P`), over the
-    /// kept terms of the second antecedent: the output is `Σ_a μ_a row_value(θ_a)`.
-    #[inline(always)]
-    pub fn row_value(&self, row: &[f64]) -> f64 {
-        assert_eq!(row.len(), self.row_features.len(), "row length");
-        let width = self.regressor.len();
-        let kept = self.spans[1].start * width..self.spans[1].end * width;
-        dot(&row[kept.clone()], &self.row_features[kept])
+    /// `∂y/∂θ`, the features `μ_a ν_b r_k` at `θ[(a N_2 + b) P + k]` (zero outside the kept
+    /// terms), in full: what a dense pass over the parameters (a TD(λ) trace update) reads.
+    #[inline]
+    pub fn features(&self) -> &[f64] {
+        &self.features
     }
 }
 
-/// `⟨a, b⟩` over the common length with four partial sums (which the compiler keeps in vector
-/// registers; a single running sum would serialise the additions).
+/// `⟨a, b⟩` over the common length, summed in a fixed order that [`RuleBase::pair_output`]
+/// documents: four partial sums `s_k` over the blocks of 4 from the start (lane `k` takes
+/// elements `4 j + k`), then `(s_0 + s_1) + (s_2 + s_3)` plus the remainder summed in order
+/// from 0. Four independent sums keep the additions from serialising.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut partial = [0.0; 4];
     let (blocks_a, blocks_b) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = blocks_a
-        .remainder()
-        .iter()
-        .zip(blocks_b.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
+    let mut tail = 0.0;
+    for (x, y) in blocks_a.remainder().iter().zip(blocks_b.remainder()) {
+        tail += x * y;
+    }
     for (x, y) in blocks_a.zip(blocks_b) {
         for k in 0..4 {
             partial[k] += x[k] * y[k];
@@ -121,11 +125,13 @@ impl RuleBase {
             tolerance: f64::NAN,
             regressor: vec![0.0; self.regressor_len()],
             row_features: vec![0.0; sizes[1] * self.regressor_len()],
+            features: vec![0.0; self.n_features()],
         })
     }
 
     /// The per-variable degrees at `x`, pruned at `tolerance` as [`RuleBase::fire_pruned`]
     /// prunes (same kept terms, same error bound), and the regressor.
+    #[inline]
     pub fn fire_pair(&self, x: &[f64], tolerance: f64, firing: &mut PairFiring) {
         self.fire_pair_sharing(x, tolerance, firing, None);
     }
@@ -136,6 +142,7 @@ impl RuleBase {
     /// one width the same grid), the same input value and tolerance. Otherwise it
     /// computes them. For rule bases that share one antecedent variable (a bank of critics over
     /// `(φ - c_j, φ̇)` shares φ̇), this evaluates that partition once.
+    #[inline]
     pub fn fire_pair_sharing(
         &self,
         x: &[f64],
@@ -186,22 +193,41 @@ impl RuleBase {
             4 => row_features::<4>(firing),
             _ => row_features::<0>(firing),
         }
+        let PairFiring {
+            degrees,
+            row_features,
+            features,
+            ..
+        } = firing;
+        for (row, &mu) in features
+            .chunks_exact_mut(row_features.len())
+            .zip(&degrees[0])
+        {
+            if mu == 0.0 {
+                row.fill(0.0);
+            } else {
+                for (f, g) in row.iter_mut().zip(row_features.iter()) {
+                    *f = mu * g;
+                }
+            }
+        }
     }
 
-    /// The output `y` from the last [`RuleBase::fire_pair`].
+    /// The output `y = ⟨θ, ∂y/∂θ⟩` from the last [`RuleBase::fire_pair`], as a dot product
+    /// of the parameters with [`PairFiring::features`] in a fixed order: four partial sums
+    /// `s_k` over the blocks of 4 from the start (lane `k` takes entries `4 j + k`), then
+    /// `(s_0 + s_1) + (s_2 + s_3)` plus the remaining entries summed in order from 0. A pass
+    /// that sums the same products in the same order (the TD(λ) pass of `mlac-core`) gets the
+    /// same bits.
+    #[inline]
     pub fn pair_output(&self, firing: &PairFiring) -> f64 {
         self.check_pair(firing);
-        let row_len = firing.row_features.len();
-        firing.spans[0]
-            .clone()
-            .map(|a| {
-                firing.degrees[0][a] * firing.row_value(&self.params[a * row_len..][..row_len])
-            })
-            .sum()
+        dot(&self.params, &firing.features)
     }
 
     /// The output and the exact Jacobian `∂y/∂x` (length `n_inputs`), as
     /// [`RuleBase::output_and_jacobian`].
+    #[inline]
     pub fn pair_output_and_jacobian(&self, firing: &PairFiring, jac: &mut [f64]) -> f64 {
         self.pair_with_jacobian(firing, Parts::Full, jac)
     }
@@ -216,21 +242,12 @@ impl RuleBase {
     pub fn add_pair_features(&self, firing: &PairFiring, scale: f64, out: &mut [f64]) {
         self.check_pair(firing);
         assert_eq!(out.len(), self.n_features(), "feature length");
-        let width = self.regressor_len();
-        let n_second = firing.degrees[1].len();
-        let (first, second) = (firing.spans[0].clone(), firing.spans[1].clone());
-        for a in first {
-            let mu = scale * firing.degrees[0][a];
-            for b in second.clone() {
-                let weight = mu * firing.degrees[1][b];
-                let block = &mut out[(a * n_second + b) * width..][..width];
-                for (o, r) in block.iter_mut().zip(&firing.regressor) {
-                    *o += weight * r;
-                }
-            }
+        for (o, f) in out.iter_mut().zip(&firing.features) {
+            *o += scale * f;
         }
     }
 
+    #[inline]
     fn check_pair(&self, firing: &PairFiring) {
         assert!(
             self.antecedents.len() == 2
@@ -242,6 +259,7 @@ impl RuleBase {
         );
     }
 
+    #[inline]
     fn pair_with_jacobian(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         self.check_pair(firing);
         self.jacobian_checked(jac);
@@ -249,6 +267,7 @@ impl RuleBase {
         self.pair_dispatch(firing, parts, jac)
     }
 
+    #[inline]
     fn pair_dispatch(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         match self.regressor_len() {
             1 => self.pair_sums::<1>(firing, parts, jac),
@@ -315,6 +334,7 @@ impl RuleBase {
 
     /// [`Self::pair_sums`] for regressors of any length: rule by rule, the slopes straight
     /// into `jac`.
+    #[inline]
     fn pair_sums_dynamic(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         let width = self.regressor_len();
         let n_second = firing.degrees[1].len();
@@ -348,6 +368,7 @@ impl RuleBase {
 
     /// `jac += ∂y/∂z` at the antecedent inputs and `∂y/∂r_k · scale_k` at the regressor inputs
     /// (`d_regressor` may be longer than the regressors: its last entry is the constant's).
+    #[inline]
     fn scatter_jacobian(&self, d_antecedent: [f64; 2], d_regressor: &[f64], jac: &mut [f64]) {
         for (antecedent, d) in self.antecedents.iter().zip(d_antecedent) {
             jac[antecedent.input] += d;
@@ -394,6 +415,7 @@ fn row_features<const W: usize>(firing: &mut PairFiring) {
 
 /// From the first to the last non-zero degree when pruning (the kept terms), everything when
 /// exact.
+#[inline]
 fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
     if tolerance > 0.0 {
         let start = degrees.iter().position(|&w| w != 0.0).unwrap_or(0);
