@@ -318,8 +318,6 @@ impl Partition {
             // In (0, n - 1): truncating `position + 1/2` rounds to the nearest index.
             (position + 0.5) as usize
         };
-        degrees.fill(0.0);
-        derivatives.fill(0.0);
         // The grid's own centres (within 8 ε (|c_0| + |c_{n-1}|) of the given ones), so that
         // the degrees depend on the grid alone (see `computes_like`).
         // (An index fits an i32; the signed conversion is one instruction.)
@@ -370,6 +368,12 @@ impl Partition {
         }
         for (k, (d, w)) in kept_derivatives.iter_mut().zip(kept.iter()).enumerate() {
             *d = *w * (center(low + k) - mean_center) * uniform.inv_width;
+        }
+        // The terms outside the kept ones (a few stores: cheaper than clearing all first).
+        for values in [&mut degrees[..], &mut derivatives[..]] {
+            let (before, rest) = values.split_at_mut(low);
+            before.iter_mut().for_each(|v| *v = 0.0);
+            rest[high - low..].iter_mut().for_each(|v| *v = 0.0);
         }
     }
 
