@@ -274,7 +274,7 @@ pub fn render(
         ));
     } else {
         line(format!(
-            "Measured on this run's seeds and sizes: the configuration above, then with one choice of the learner \
+            "Measured on this run's seeds and sizes: the configuration above, then with one implementation choice (of the learner or of the simulation) \
              changed at a time. Rows marked *literal* are the literal reading of the paper (Table 2, Algorithm 1) where \
              this implementation departs from it; the others are the alternative of a choice the paper leaves open. \
              The reasons are in `{DEVIATIONS_DOC}`. Rewards are out of 60 per trial; |sse| is the mean absolute \

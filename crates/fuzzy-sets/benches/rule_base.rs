@@ -137,8 +137,40 @@ fn bench_size(c: &mut Criterion, group_name: &str, rule_base: &RuleBase) {
     group.finish();
 }
 
+/// The critic through [`RuleBase::fire_pair`] (per-variable degrees, no rule grid): value and
+/// `∂y/∂x` exact and pruned at the learner's default tolerance; `∂y/∂θ` is the firing's
+/// `features()`, formed by `fire_pair` itself.
+fn bench_pair(c: &mut Criterion, rule_base: &RuleBase) {
+    let points = inputs();
+    let mut firing = rule_base
+        .new_pair_firing()
+        .expect("two antecedents, one output");
+    let mut jac = vec![0.0; rule_base.n_inputs()];
+    let mut group = c.benchmark_group("critic_9x11_ts3_pair");
+    let mut k = 0usize;
+    for (name, tolerance) in [
+        ("fire+jac+features", 0.0),
+        ("fire_pruned_1e-10+jac+features", 1e-10),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % N_INPUTS;
+                rule_base.fire_pair(black_box(&points[k]), tolerance, &mut firing);
+                let y = rule_base.pair_output_and_jacobian(&firing, &mut jac);
+                black_box((y, &jac, firing.features()));
+            })
+        });
+    }
+    group.bench_function("output_from_features", |b| {
+        rule_base.fire_pair(&points[0], 1e-10, &mut firing);
+        b.iter(|| black_box(rule_base.pair_output(black_box(&firing))))
+    });
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
     bench_size(c, "critic_9x11_ts3", &critic());
+    bench_pair(c, &critic());
     bench_size(c, "actor_9_singleton", &actor());
 }
 

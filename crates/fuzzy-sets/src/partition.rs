@@ -210,7 +210,7 @@ impl Partition {
     /// `n_terms · tolerance` in the exact normalisation. Other partitions drop the terms below
     /// `tolerance` without renormalising. The largest term is always kept. `tolerance = 0` is
     /// exact.
-    #[inline]
+    #[inline(always)]
     pub fn normalized_degrees_pruned(
         &self,
         z: f64,
@@ -294,7 +294,7 @@ impl Partition {
     /// `dω_a/dz = ω_a (c_a - Σ_b ω_b c_b) / s2` (the log-degree slopes differ by
     /// `(c_a - c_b) / s2`, which stays exact far out where `z - c_a` rounds alike). Terms with
     /// relative degree `e_a < cutoff` are 0; `cutoff ≤ 1`, so `m` is always kept.
-    #[inline]
+    #[inline(always)]
     fn normalized_uniform(
         &self,
         uniform: &Uniform,

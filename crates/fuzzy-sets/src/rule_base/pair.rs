@@ -142,7 +142,7 @@ impl RuleBase {
     /// one width the same grid), the same input value and tolerance. Otherwise it
     /// computes them. For rule bases that share one antecedent variable (a bank of critics over
     /// `(φ - c_j, φ̇)` shares φ̇), this evaluates that partition once.
-    #[inline]
+    #[inline(always)]
     pub fn fire_pair_sharing(
         &self,
         x: &[f64],
@@ -227,7 +227,7 @@ impl RuleBase {
 
     /// The output and the exact Jacobian `∂y/∂x` (length `n_inputs`), as
     /// [`RuleBase::output_and_jacobian`].
-    #[inline]
+    #[inline(always)]
     pub fn pair_output_and_jacobian(&self, firing: &PairFiring, jac: &mut [f64]) -> f64 {
         self.pair_with_jacobian(firing, Parts::Full, jac)
     }
@@ -259,7 +259,7 @@ impl RuleBase {
         );
     }
 
-    #[inline]
+    #[inline(always)]
     fn pair_with_jacobian(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         self.check_pair(firing);
         self.jacobian_checked(jac);
@@ -267,7 +267,7 @@ impl RuleBase {
         self.pair_dispatch(firing, parts, jac)
     }
 
-    #[inline]
+    #[inline(always)]
     fn pair_dispatch(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         match self.regressor_len() {
             1 => self.pair_sums::<1>(firing, parts, jac),
@@ -280,6 +280,7 @@ impl RuleBase {
 
     /// Returns `y`; unless `parts` is [`Parts::Output`], adds the Jacobian parts asked for
     /// into `jac` (zeroed by the caller). For a regressor of `W` entries known at compile time.
+    #[inline(always)]
     fn pair_sums<const W: usize>(&self, firing: &PairFiring, parts: Parts, jac: &mut [f64]) -> f64 {
         let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
         let n_second = firing.degrees[1].len();
