@@ -16,6 +16,12 @@
 //! value, the gradient and the Jacobian at one input fires once, and nothing allocates after
 //! the buffer is made. This crate depends on no other crate of the workspace.
 //!
+//! A rule base of exactly two antecedents and one output can also skip the rule grid:
+//! [`RuleBase::fire_pair`] keeps the per-variable degrees in a [`PairFiring`], from which the
+//! output and the Jacobian are bilinear forms and `∂y/∂θ` is formed once
+//! ([`PairFiring::features`]). Equidistant Gaussian partitions of one width compute their
+//! degrees with one exponential per evaluation.
+//!
 //! ```
 //! use fuzzy_sets::{Antecedent, Consequent, Partition, Regressor, RuleBase};
 //!

@@ -11,10 +11,12 @@
 //! `∂y/∂z_1 = Σ_a μ'_a S_aᵀ[r; 1]`, `∂y/∂z_2 = Σ_a μ_a T_aᵀ[r; 1]`,
 //! `∂y/∂r_k = Σ_a μ_a S_a[k]`.
 //!
-//! A [`PairFiring`] holds only the per-variable degrees; the methods here cost `2 P` multiply-adds
-//! per kept rule for output and Jacobian (`P` regressor entries), against about twice that
-//! and the weight grid for [`super::Firing`]. The results are those of [`RuleBase::fire_pruned`]
-//! and the [`super::Firing`] methods up to rounding (the sums are taken in another order).
+//! A [`PairFiring`] holds the per-variable degrees, the row features `ν_b r_k` and the full
+//! features `μ_a ν_b r_k = ∂y/∂θ` (written once per firing, which is what a dense TD(λ) pass
+//! reads). Output and Jacobian cost `2 P` multiply-adds per kept rule (`P` regressor entries)
+//! and form no weight grid; [`RuleBase::pair_output`] alone is a dot product of `θ` with the
+//! features in a documented order. The results are those of [`RuleBase::fire_pruned`] and the
+//! [`super::Firing`] methods up to rounding (the sums are taken in another order).
 
 use std::ops::Range;
 
