@@ -25,7 +25,8 @@ use crate::FuzzyError;
 
 /// Caller-owned evaluation buffer of a [`RuleBase`] with two antecedents and one output: the
 /// per-variable normalised degrees `μ` and `ν` at the last input given to
-/// [`RuleBase::fire_pair`], their derivatives, the span of kept terms, and the regressor.
+/// [`RuleBase::fire_pair`], their derivatives, the span of kept terms, the regressor, the row
+/// features and the full features `∂y/∂θ`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PairFiring {
     degrees: [Vec<f64>; 2],
@@ -132,7 +133,7 @@ impl RuleBase {
     }
 
     /// The per-variable degrees at `x`, pruned at `tolerance` as [`RuleBase::fire_pruned`]
-    /// prunes (same kept terms, same error bound), and the regressor.
+    /// prunes (same kept terms, same error bound), the regressor and the features.
     #[inline]
     pub fn fire_pair(&self, x: &[f64], tolerance: f64, firing: &mut PairFiring) {
         self.fire_pair_sharing(x, tolerance, firing, None);
