@@ -220,7 +220,10 @@ impl Partition {
     ) {
         debug_assert_eq!(degrees.len(), self.terms.len());
         debug_assert_eq!(derivatives.len(), self.terms.len());
-        if let Some(uniform) = &self.uniform {
+        if self.all_gaussian && !z.is_finite() {
+            degrees.fill(f64::NAN);
+            derivatives.fill(f64::NAN);
+        } else if let Some(uniform) = &self.uniform {
             // At most 1, the relative degree of the largest term, which is always kept.
             let cutoff = if tolerance > 0.0 {
                 tolerance.min(1.0)
@@ -261,11 +264,6 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
-        if !z.is_finite() {
-            degrees.fill(f64::NAN);
-            derivatives.fill(f64::NAN);
-            return;
-        }
         let mut max_log = f64::NEG_INFINITY;
         for (((log, slope), &center), &inv_width) in degrees
             .iter_mut()
@@ -303,11 +301,6 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
-        if !z.is_finite() {
-            degrees.fill(f64::NAN);
-            derivatives.fill(f64::NAN);
-            return;
-        }
         let n = self.centers.len();
         let position = (z - uniform.first) / uniform.spacing;
         let nearest = if position <= 0.0 {
@@ -390,7 +383,7 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
-        debug_assert!(z.is_finite(), "checked by normalized_gaussian");
+        debug_assert!(z.is_finite(), "checked by normalized_degrees_pruned");
         let reference = self.reference_term(z);
         let (reference_center, reference_width) = gaussian_parts(&self.terms[reference]);
         let reference_distance = z - reference_center;

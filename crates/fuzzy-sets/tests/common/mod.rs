@@ -154,6 +154,22 @@ pub fn consequent(n_inputs: usize) -> impl Strategy<Value = Consequent> {
     ]
 }
 
+/// `rule_base` with random parameters of a random magnitude (`10^e`, `e ∈ [-2, 2]`).
+fn with_random_params(rule_base: RuleBase) -> impl Strategy<Value = RuleBase> {
+    let n_params = rule_base.n_params();
+    (
+        Just(rule_base),
+        log_uniform(-2.0..2.0),
+        prop::collection::vec(-1.0..1.0f64, n_params),
+    )
+        .prop_map(|(mut rule_base, magnitude, params)| {
+            for (p, value) in rule_base.params_mut().iter_mut().zip(params) {
+                *p = magnitude * value;
+            }
+            rule_base
+        })
+}
+
 /// A rule base over 1 to 5 inputs with 1 to 3 antecedents on a random subset of them, 1 to 3
 /// outputs (sometimes 9, beyond the fast path), and random parameters of a random magnitude.
 pub fn rule_base() -> impl Strategy<Value = RuleBase> {
@@ -180,20 +196,7 @@ pub fn rule_base() -> impl Strategy<Value = RuleBase> {
                     .expect("valid by construction")
             },
         )
-        .prop_flat_map(|rule_base| {
-            let n_params = rule_base.n_params();
-            (
-                Just(rule_base),
-                log_uniform(-2.0..2.0),
-                prop::collection::vec(-1.0..1.0f64, n_params),
-            )
-        })
-        .prop_map(|(mut rule_base, magnitude, params)| {
-            for (p, value) in rule_base.params_mut().iter_mut().zip(params) {
-                *p = magnitude * value;
-            }
-            rule_base
-        })
+        .prop_flat_map(with_random_params)
 }
 
 /// A rule base with exactly two antecedents and one output (what [`RuleBase::fire_pair`]
@@ -216,20 +219,7 @@ pub fn pair_rule_base() -> impl Strategy<Value = RuleBase> {
                 .collect();
             RuleBase::new(n_inputs, antecedents, consequent, 1).expect("valid by construction")
         })
-        .prop_flat_map(|rule_base| {
-            let n_params = rule_base.n_params();
-            (
-                Just(rule_base),
-                log_uniform(-2.0..2.0),
-                prop::collection::vec(-1.0..1.0f64, n_params),
-            )
-        })
-        .prop_map(|(mut rule_base, magnitude, params)| {
-            for (p, value) in rule_base.params_mut().iter_mut().zip(params) {
-                *p = magnitude * value;
-            }
-            rule_base
-        })
+        .prop_flat_map(with_random_params)
 }
 
 /// Where an input lies relative to the partition that reads it.
