@@ -207,6 +207,32 @@ fn partition_scales(partition: &Partition, z: f64) -> (f64, f64, f64) {
     (activity, rate.max(1.0 / shortest_ramp), log_size)
 }
 
+/// The tolerance of the module documentation for `∂y_o/∂x_j` against its central difference
+/// `fd` with step `h`, given the output's `Y` (`largest_output`) and `G` (`largest_slope`).
+fn input_tolerance(
+    rule_base: &RuleBase,
+    x: &[f64],
+    j: usize,
+    h: f64,
+    fd: f64,
+    largest_output: f64,
+    largest_slope: f64,
+) -> f64 {
+    let (activity, rate, log_size) = rule_base
+        .antecedents()
+        .iter()
+        .find(|a| a.input == j)
+        .map_or((0.0, 0.0, 0.0), |a| partition_scales(&a.partition, x[j]));
+    let rounding = if activity > 0.0 {
+        1.0 + activity * log_size
+    } else {
+        1.0
+    };
+    1e-6 * fd.abs()
+        + 1e-6 * (largest_slope + activity * rate * largest_output)
+        + 1e-13 * rounding * largest_output / h
+}
+
 /// Finite-difference step for an input at `x`.
 fn input_step(x: f64) -> f64 {
     1e-6 * x.abs().max(1.0)
@@ -502,17 +528,11 @@ proptest! {
                 rule_base.evaluate(&moved, &mut firing_moved, out);
             }, &mut y);
             moved[j] = x[j];
-            let (activity, rate, log_size) = rule_base
-                .antecedents()
-                .iter()
-                .find(|a| a.input == j)
-                .map_or((0.0, 0.0, 0.0), |a| partition_scales(&a.partition, x[j]));
             for o in 0..m {
                 let analytic = jac[o * n + j];
-                let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
-                let tolerance = 1e-6 * fd[o].abs()
-                    + 1e-6 * (largest_slope[o] + activity * rate * largest_output[o])
-                    + 1e-13 * rounding * largest_output[o] / h;
+                let tolerance = input_tolerance(
+                    &rule_base, &x, j, h, fd[o], largest_output[o], largest_slope[o],
+                );
                 prop_assert!(
                     (analytic - fd[o]).abs() <= tolerance,
                     "∂y_{}/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
@@ -644,15 +664,8 @@ proptest! {
                 out[0] = rule_base.pair_output(&firing_moved);
             }, &mut y);
             moved[j] = x[j];
-            let (activity, rate, log_size) = rule_base
-                .antecedents()
-                .iter()
-                .find(|a| a.input == j)
-                .map_or((0.0, 0.0, 0.0), |a| partition_scales(&a.partition, x[j]));
-            let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
-            let tolerance = 1e-6 * fd[0].abs()
-                + 1e-6 * (largest_slope[0] + activity * rate * largest_output[0])
-                + 1e-13 * rounding * largest_output[0] / h;
+            let tolerance =
+                input_tolerance(&rule_base, &x, j, h, fd[0], largest_output[0], largest_slope[0]);
             prop_assert!(
                 (jac[j] - fd[0]).abs() <= tolerance,
                 "∂y/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
