@@ -298,6 +298,56 @@ impl RuleBase {
             self.n_terms_total,
             "firing buffer of another rule base"
         );
+        if let [antecedent] = &self.antecedents[..] {
+            self.fire_single(antecedent, x[antecedent.input], tolerance, firing);
+        } else {
+            self.fire_grid(x, tolerance, firing);
+        }
+        for (out, regressor) in firing.regressor.iter_mut().zip(&self.regressors) {
+            *out = regressor.scale * x[regressor.input];
+        }
+        if let Some(last) = firing.regressor.last_mut() {
+            *last = 1.0;
+        }
+    }
+
+    /// [`RuleBase::fire_pruned`]'s degrees and rules for one antecedent: the rules are its
+    /// terms, so the kept degrees are copied as they are (no grid to expand).
+    #[inline]
+    fn fire_single(&self, antecedent: &Antecedent, z: f64, tolerance: f64, firing: &mut Firing) {
+        let Firing {
+            degrees,
+            derivatives,
+            rules,
+            weights,
+            weight_derivatives,
+            ..
+        } = firing;
+        antecedent
+            .partition
+            .normalized_degrees_pruned(z, tolerance, degrees, derivatives);
+        rules.clear();
+        weights.clear();
+        weight_derivatives.clear();
+        if tolerance > 0.0 {
+            for (t, (&w, &d)) in degrees.iter().zip(derivatives.iter()).enumerate() {
+                if w != 0.0 {
+                    rules.push(t);
+                    weights.push(w);
+                    weight_derivatives.push(d);
+                }
+            }
+        } else {
+            rules.extend(0..degrees.len());
+            weights.extend_from_slice(degrees);
+            weight_derivatives.extend_from_slice(derivatives);
+        }
+    }
+
+    /// [`RuleBase::fire_pruned`]'s degrees and rules for several antecedents: the kept terms
+    /// of each, then the grid of their combinations.
+    #[inline]
+    fn fire_grid(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
         firing.active_terms.clear();
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
@@ -320,12 +370,6 @@ impl RuleBase {
             firing.active_counts[e] = firing.active_terms.len() - before;
         }
         self.enumerate_rules(firing);
-        for (out, regressor) in firing.regressor.iter_mut().zip(&self.regressors) {
-            *out = regressor.scale * x[regressor.input];
-        }
-        if let Some(last) = firing.regressor.last_mut() {
-            *last = 1.0;
-        }
     }
 
     /// Expands the grid of active terms one antecedent at a time (first antecedent slowest),
@@ -347,16 +391,7 @@ impl RuleBase {
         rules.clear();
         weights.clear();
         weight_derivatives.clear();
-        // One and two antecedents (every approximator of the learner) as direct loops.
-        if n_antecedents == 1 {
-            let offset = self.term_offsets[0];
-            for &t in active_terms.iter() {
-                rules.push(t - offset);
-                weights.push(degrees[t]);
-                weight_derivatives.push(derivatives[t]);
-            }
-            return;
-        }
+        // Two antecedents (the grid critics) as a direct loop; one is `fire_single`'s.
         if n_antecedents == 2 {
             let (first, second) = active_terms.split_at(active_counts[0]);
             let (offset_first, offset_second) = (self.term_offsets[0], self.term_offsets[1]);
@@ -474,6 +509,10 @@ impl RuleBase {
         y: &mut [f64],
         mut jac: Option<(&mut [f64], JacobianParts)>,
     ) {
+        if W != 0 && self.n_outputs == 2 {
+            self.accumulate_outputs::<W, 2>(firing, y, jac);
+            return;
+        }
         if W != 0 && self.n_outputs == 1 {
             // One output, regressor length known: fixed-size blocks the compiler unrolls.
             let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
@@ -571,6 +610,56 @@ impl RuleBase {
                     row[antecedent.input] += d;
                 }
                 for (regressor, d) in self.regressors.iter().zip(&d_regressor) {
+                    row[regressor.input] += d * regressor.scale;
+                }
+            }
+        }
+    }
+
+    /// [`Self::accumulate_with`] for `M` outputs and a regressor of `W` entries, both known at
+    /// compile time: the same sums in the same order as the general loop, one pass over the
+    /// rules for all outputs.
+    #[inline]
+    fn accumulate_outputs<const W: usize, const M: usize>(
+        &self,
+        firing: &Firing,
+        y: &mut [f64],
+        jac: Option<(&mut [f64], JacobianParts)>,
+    ) {
+        let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+        let n_antecedents = self.antecedents.len();
+        let n_regressors = self.regressors.len();
+        let parts = jac.as_ref().map(|(_, parts)| *parts);
+        let mut value = [0.0; M];
+        let mut d_antecedent = [[0.0; FAST_PATH_LIMIT]; M];
+        let mut d_regressor = [[0.0; W]; M];
+        for (k, (&rule, &weight)) in firing.rules.iter().zip(&firing.weights).enumerate() {
+            let betas = &self.params[rule * M * W..][..M * W];
+            let d_weights = &firing.weight_derivatives[k * n_antecedents..][..n_antecedents];
+            for (o, beta) in betas.chunks_exact(W).enumerate() {
+                let beta: &[f64; W] = fixed(beta);
+                let local = dot(beta, regressor);
+                value[o] += weight * local;
+                if let Some(parts) = parts {
+                    if parts == JacobianParts::Full {
+                        for (acc, d_weight) in d_antecedent[o].iter_mut().zip(d_weights) {
+                            *acc += d_weight * local;
+                        }
+                    }
+                    for (acc, b) in d_regressor[o][..n_regressors].iter_mut().zip(beta) {
+                        *acc += weight * b;
+                    }
+                }
+            }
+        }
+        y.copy_from_slice(&value);
+        if let Some((jac, _)) = jac {
+            jac.fill(0.0);
+            for (o, row) in jac.chunks_exact_mut(self.n_inputs).enumerate() {
+                for (antecedent, d) in self.antecedents.iter().zip(&d_antecedent[o]) {
+                    row[antecedent.input] += d;
+                }
+                for (regressor, d) in self.regressors.iter().zip(&d_regressor[o]) {
                     row[regressor.input] += d * regressor.scale;
                 }
             }
@@ -776,7 +865,21 @@ fn add_param_gradient_with<const W: usize>(
         }
         return;
     }
-    let width = if W == 0 { width } else { W };
+    if W != 0 {
+        // Several outputs, regressor length known: each rule's `n_outputs` blocks of `W`.
+        let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
+        for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
+            let blocks = &mut target[rule * n_outputs * W..][..n_outputs * W];
+            for (block, &w_o) in blocks.chunks_exact_mut(W).zip(output_weights) {
+                let scale = step * w_o * weight;
+                let block: &mut [f64; W] = fixed_mut(block);
+                for (t, r) in block.iter_mut().zip(regressor) {
+                    *t += scale * r;
+                }
+            }
+        }
+        return;
+    }
     let regressor = &firing.regressor[..width];
     for (&rule, &weight) in firing.rules.iter().zip(&firing.weights) {
         for (o, &w_o) in output_weights.iter().enumerate() {
