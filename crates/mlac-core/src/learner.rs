@@ -491,7 +491,9 @@ impl Learner {
             let firing = &buffers.critic_next[j];
             let gradient = &mut buffers.next_gradients[j];
             buffers.next_values[j] = match config.value_gradient {
-                ValueGradient::Full => critic.pair_output_and_jacobian(firing, gradient),
+                ValueGradient::Full => {
+                    crate::pair_wide::output_and_jacobian(critic, firing, gradient, buffers.wide)
+                }
                 ValueGradient::ConsequentOnly => {
                     critic.pair_output_and_consequent_jacobian(firing, gradient)
                 }

@@ -35,6 +35,7 @@ mod compensator;
 mod config;
 mod error;
 mod learner;
+mod pair_wide;
 mod reward;
 mod td;
 

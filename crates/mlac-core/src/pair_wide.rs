@@ -1,0 +1,242 @@
+//! An AVX2 build of the critics' value and exact Jacobian, [`RuleBase::pair_output_and_jacobian`],
+//! that gives its bits.
+//!
+//! `fuzzy-sets` sums, per kept row `a`, `S_a[k] = Σ_b ν_b β_ab[k]` and `T_a[k] = Σ_b ν'_b β_ab[k]`
+//! one rule `b` at a time, each of the `P ≤ 4` entries `k` in its own sum. Here the `P` sums
+//! run as the lanes of one 256-bit register: each rule's parameters are read as a window of 4
+//! (the lanes past `P` take the next rule's parameters and are never read), so every lane adds
+//! the same products in the same order as the portable loop. A rule whose window would pass the
+//! end of the parameters is added lane by lane. The rest (the row sums with `μ_a`, `μ'_a` and the
+//! regressor, the scatter into the Jacobian) is the portable code's, in its order.
+
+use fuzzy_sets::{Consequent, PairFiring, RuleBase};
+
+/// The regressor lengths the wide kernel takes (a window of 4 holds one rule's parameters).
+const LANES: usize = 4;
+
+/// `y` and `∂y/∂x` into `jac`, as [`RuleBase::pair_output_and_jacobian`] (bit for bit), with
+/// 256-bit vectors when `wide` (which the caller has detected, see `td::wide_vectors`).
+#[inline(always)]
+#[allow(unsafe_code)]
+pub(crate) fn output_and_jacobian(
+    critic: &RuleBase,
+    firing: &PairFiring,
+    jac: &mut [f64],
+    wide: bool,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if wide && fits(critic, firing, jac) {
+        // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+        let sums = unsafe {
+            match critic.regressor_len() {
+                1 => Some(sums_avx2::<1>(critic, firing)),
+                2 => Some(sums_avx2::<2>(critic, firing)),
+                3 => Some(sums_avx2::<3>(critic, firing)),
+                4 => Some(sums_avx2::<4>(critic, firing)),
+                _ => None,
+            }
+        };
+        if let Some((value, d_antecedent, d_regressor)) = sums {
+            scatter(critic, d_antecedent, &d_regressor, jac);
+            return value;
+        }
+    }
+    let _ = wide;
+    critic.pair_output_and_jacobian(firing, jac)
+}
+
+/// What [`sums_avx2`] returns: `y`, `Σ_a μ'_a S_aᵀ r` and `Σ_a μ_a T_aᵀ r`, and `Σ_a μ_a S_a`
+/// (first `P` entries).
+type Sums = (f64, [f64; 2], [f64; LANES]);
+
+/// Whether `firing` and `jac` belong to `critic` (the checks `fuzzy-sets` makes, which panic
+/// there: the portable call is left to make them).
+fn fits(critic: &RuleBase, firing: &PairFiring, jac: &[f64]) -> bool {
+    let antecedents = critic.antecedents();
+    antecedents.len() == 2
+        && critic.n_outputs() == 1
+        && jac.len() == critic.n_inputs()
+        && (0..2).all(|e| firing.degrees(e).len() == antecedents[e].partition.n_terms())
+        && firing.regressor().len() == critic.regressor_len()
+}
+
+/// The sums of `fuzzy-sets`' `pair_sums::<P>` with [`Parts::Full`], `S_a` and `T_a` in 256-bit
+/// lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+fn sums_avx2<const P: usize>(critic: &RuleBase, firing: &PairFiring) -> Sums {
+    use std::arch::x86_64::{
+        _mm_cvtsd_f64, _mm_unpackhi_pd, _mm256_add_pd, _mm256_castpd256_pd128,
+        _mm256_extractf128_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+    };
+    const { assert!(P <= LANES) };
+    let params = critic.params();
+    let regressor: &[f64; P] = fixed(&firing.regressor()[..P]);
+    let n_second = firing.degrees(1).len();
+    let (first, second) = (firing.span(0), firing.span(1));
+    let (mu, d_mu) = (firing.degrees(0), firing.derivatives(0));
+    let (nu, d_nu) = (
+        &firing.degrees(1)[second.clone()],
+        &firing.derivatives(1)[second.clone()],
+    );
+    let m = second.len();
+    let mut value = 0.0;
+    let mut d_antecedent = [0.0; 2];
+    let mut d_regressor = [0.0; LANES];
+    for a in first {
+        let start = (a * n_second + second.start) * P;
+        let row = &params[start..start + m * P];
+        // The rules whose window of 4 stays inside the parameters: all but at most the last
+        // few of the last row.
+        let windows = if start + m * P + (LANES - P) <= params.len() {
+            m
+        } else {
+            (params.len() - start).saturating_sub(LANES - P) / P
+        };
+        let base = row.as_ptr();
+        let (mut s4, mut t4) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        for (i, (&n, &dn)) in nu[..windows].iter().zip(&d_nu[..windows]).enumerate() {
+            // SAFETY: `i < windows`, so `start + i P + 4 ≤ params.len()` (`windows` counts the
+            // `i` with `(i + 1) P + (4 - P) ≤ params.len() - start`): the window of 4 from
+            // `base + i P` lies inside `params`.
+            let beta = unsafe { _mm256_loadu_pd(base.add(i * P)) };
+            s4 = _mm256_add_pd(s4, _mm256_mul_pd(_mm256_set1_pd(n), beta));
+            t4 = _mm256_add_pd(t4, _mm256_mul_pd(_mm256_set1_pd(dn), beta));
+        }
+        let [mut s, mut t] = [s4, t4].map(|v| {
+            let (low, high) = (_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+            [
+                _mm_cvtsd_f64(low),
+                _mm_cvtsd_f64(_mm_unpackhi_pd(low, low)),
+                _mm_cvtsd_f64(high),
+                _mm_cvtsd_f64(_mm_unpackhi_pd(high, high)),
+            ]
+        });
+        for i in windows..m {
+            let (beta, n, dn) = (&row[i * P..i * P + P], nu[i], d_nu[i]);
+            for k in 0..P {
+                s[k] += n * beta[k];
+                t[k] += dn * beta[k];
+            }
+        }
+        let (s, t): (&[f64; P], &[f64; P]) = (fixed(&s[..P]), fixed(&t[..P]));
+        let local: f64 = s.iter().zip(regressor).map(|(s, r)| s * r).sum();
+        value += mu[a] * local;
+        let local_d: f64 = t.iter().zip(regressor).map(|(t, r)| t * r).sum();
+        d_antecedent[0] += d_mu[a] * local;
+        d_antecedent[1] += mu[a] * local_d;
+        for (acc, s) in d_regressor.iter_mut().zip(s) {
+            *acc += mu[a] * s;
+        }
+    }
+    (value, d_antecedent, d_regressor)
+}
+
+/// `jac = 0`, then `+= ∂y/∂z` at the antecedent inputs and `∂y/∂r_k · scale_k` at the regressor
+/// inputs, in `fuzzy-sets`' order.
+fn scatter(critic: &RuleBase, d_antecedent: [f64; 2], d_regressor: &[f64], jac: &mut [f64]) {
+    jac.fill(0.0);
+    for (antecedent, d) in critic.antecedents().iter().zip(d_antecedent) {
+        jac[antecedent.input] += d;
+    }
+    if let Consequent::TakagiSugeno { regressors } = critic.consequent() {
+        for (regressor, d) in regressors.iter().zip(d_regressor) {
+            jac[regressor.input] += d * regressor.scale;
+        }
+    }
+}
+
+/// A slice of length `N` as an array reference (the callers slice exactly `N` entries).
+#[inline(always)]
+fn fixed<const N: usize>(slice: &[f64]) -> &[f64; N] {
+    slice
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("sliced to length N"))
+}
+
+#[cfg(test)]
+mod tests {
+    use fuzzy_sets::{Antecedent, Partition, Regressor};
+
+    use super::*;
+    use crate::td::wide_vectors;
+
+    /// A critic over `(z_1, z_2)` with `n_1 × n_2` rules, `P = 1 + slopes` and parameters that
+    /// differ everywhere.
+    fn critic(n_1: usize, n_2: usize, slopes: usize) -> RuleBase {
+        let partition = |n, half: f64, width| {
+            Partition::gaussian_equidistant(-half, half, n, width).expect("valid partition")
+        };
+        let consequent = match slopes {
+            0 => Consequent::Singleton,
+            _ => Consequent::TakagiSugeno {
+                regressors: (0..slopes)
+                    .map(|k| Regressor {
+                        input: k % 2,
+                        scale: 0.5 + k as f64,
+                    })
+                    .collect(),
+            },
+        };
+        let mut critic = RuleBase::new(
+            2,
+            vec![
+                Antecedent {
+                    input: 0,
+                    partition: partition(n_1, 3.0, 0.1),
+                },
+                Antecedent {
+                    input: 1,
+                    partition: partition(n_2, 25.0, 10.0),
+                },
+            ],
+            consequent,
+            1,
+        )
+        .expect("valid critic");
+        for (k, theta) in critic.params_mut().iter_mut().enumerate() {
+            *theta = (0.37 * k as f64).sin() * (1.0 + k as f64 / 50.0);
+        }
+        critic
+    }
+
+    #[test]
+    fn wide_kernel_gives_the_portable_bits() {
+        // Inputs at the corners put the kept spans against the end of the parameters, where
+        // the last windows of 4 would pass it.
+        let inputs = [
+            [0.0, 0.0],
+            [3.0, 25.0],
+            [2.9, 24.0],
+            [-3.0, -25.0],
+            [3.5, 30.0],
+            [1.3, -7.7],
+            [-0.4, 19.0],
+        ];
+        let mut checked = 0;
+        for slopes in 0..4 {
+            for (n_1, n_2) in [(9, 11), (1, 1), (2, 3), (4, 1)] {
+                let critic = critic(n_1, n_2, slopes);
+                for tolerance in [0.0, 1e-10, 1e-3] {
+                    for x in inputs {
+                        let mut firing = critic.new_pair_firing().expect("two antecedents");
+                        critic.fire_pair(&x, tolerance, &mut firing);
+                        let mut portable = [0.0; 2];
+                        let value = critic.pair_output_and_jacobian(&firing, &mut portable);
+                        for wide in [false, wide_vectors()] {
+                            let mut jac = [f64::NAN; 2];
+                            let kernel = output_and_jacobian(&critic, &firing, &mut jac, wide);
+                            let case =
+                                format!("P {}, {n_1}x{n_2}, tol {tolerance}, x {x:?}", slopes + 1);
+                            assert_eq!(kernel.to_bits(), value.to_bits(), "value, {case}");
+                            assert_eq!(jac.map(f64::to_bits), portable.map(f64::to_bits), "{case}");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 4 * 4 * 3 * inputs.len() * 2);
+    }
+}
