@@ -155,6 +155,10 @@ impl RuleBase {
     ) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         self.check_pair(firing);
+        // Outside the kept span of the first variable the feature rows are zero (they start
+        // so, and each firing clears the rows it leaves): only the rows of the last span and
+        // the new one need writing.
+        let previous_rows = firing.spans[0].clone();
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let z = x[antecedent.input];
             let reusable = shared.filter(|&(shared_e, source, from)| {
@@ -198,20 +202,21 @@ impl RuleBase {
         }
         let PairFiring {
             degrees,
+            spans,
             row_features,
             features,
             ..
         } = firing;
-        for (row, &mu) in features
-            .chunks_exact_mut(row_features.len())
-            .zip(&degrees[0])
-        {
-            if mu == 0.0 {
-                row.fill(0.0);
-            } else {
+        let (rows, width) = (spans[0].clone(), row_features.len());
+        let touched = previous_rows.start.min(rows.start)..previous_rows.end.max(rows.end);
+        for a in touched {
+            let (row, mu) = (&mut features[a * width..(a + 1) * width], degrees[0][a]);
+            if rows.contains(&a) && mu != 0.0 {
                 for (f, g) in row.iter_mut().zip(row_features.iter()) {
                     *f = mu * g;
                 }
+            } else {
+                row.fill(0.0);
             }
         }
     }
