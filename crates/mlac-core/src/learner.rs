@@ -6,9 +6,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::pair_wide::{self, Features};
+use crate::td::FeatureTransition;
 use crate::{
-    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, PairTransition,
-    RegressorScaling, TdLambda, ValueGradient, paper_reward,
+    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
+    TdLambda, ValueGradient, paper_reward,
 };
 
 /// Index of the angle in the state `[φ, φ̇]`.
@@ -54,8 +56,11 @@ struct Buffers {
     actor_next: Firing,
     actor_greedy: Firing,
     model: Firing,
-    critic_now: Vec<PairFiring>,
-    critic_next: Vec<PairFiring>,
+    /// The critics fired at the last state evaluated (degrees and spans; no features).
+    critic_firings: Vec<PairFiring>,
+    /// The critics' features at `x_k` and, within a step, at `x_{k+1}`.
+    features_now: Vec<Features>,
+    features_next: Vec<Features>,
     aggregation: Vec<f64>,
     aggregation_derivative: Vec<f64>,
     next_values: Vec<f64>,
@@ -153,23 +158,23 @@ impl Learner {
                 _ => unreachable!("the reference partition is Gaussian"),
             })
             .collect();
-        let critic_firings = || {
-            state
-                .critics
-                .iter()
-                .map(|c| {
-                    c.new_pair_firing()
-                        .map_err(|e| LearnerError::config("critic", e.to_string()))
-                })
-                .collect::<Result<Vec<_>, _>>()
-        };
+        let critic_firings = state
+            .critics
+            .iter()
+            .map(|c| {
+                c.new_pair_firing_without_features()
+                    .map_err(|e| LearnerError::config("critic", e.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let features = || state.critics.iter().map(Features::new).collect::<Vec<_>>();
         let buffers = Buffers {
             actor_now: state.actor.new_firing(),
             actor_next: state.actor.new_firing(),
             actor_greedy: state.actor.new_firing(),
             model: state.model.new_firing(),
-            critic_now: critic_firings()?,
-            critic_next: critic_firings()?,
+            critic_firings,
+            features_now: features(),
+            features_next: features(),
             aggregation: vec![0.0; state.critics.len()],
             aggregation_derivative: vec![0.0; state.critics.len()],
             next_values: vec![0.0; state.critics.len()],
@@ -321,8 +326,16 @@ impl Learner {
         let clipped = (applied_compensation - commanded).abs()
             > CLIP_TOLERANCE * (1.0 + commanded.abs() + applied_compensation.abs());
 
-        // Critics at x_{k+1} with parameters θ_k: values and gradients, and ν_j(φ_r).
+        // Critics at x_{k+1} with parameters θ_k: values and gradients, ν_j(φ_r), features.
         self.evaluate_critics_next(next_state, reference);
+        for (features, firing) in self
+            .buffers
+            .features_next
+            .iter_mut()
+            .zip(&self.buffers.critic_firings)
+        {
+            features.form(firing, self.buffers.wide);
+        }
 
         // Process model at (x_k, u_k), parameters θ_k.
         let model_inputs = [trial.state[ANGLE], trial.state[VELOCITY], model_input];
@@ -386,14 +399,14 @@ impl Learner {
                 self.buffers.centers[j],
             ));
             let trace = &mut self.state.traces[j * n_features..][..n_features];
-            let transition = PairTransition {
-                now: &self.buffers.critic_now[j],
+            let transition = FeatureTransition {
+                now: self.buffers.features_now[j].values(),
                 value_now: self.buffers.now_values[j],
-                next: &self.buffers.critic_next[j],
+                next: self.buffers.features_next[j].values(),
                 value_next: self.buffers.next_values[j],
                 reward,
             };
-            let update = td.update_pair_with(critic, trace, transition, self.buffers.wide);
+            let update = td.update_dense(critic, trace, transition, self.buffers.wide);
             self.buffers.now_values[j] = update.value_next;
             if !(update.delta.is_finite() && update.value_next.is_finite()) {
                 return Err(LearnerError::NonFinite {
@@ -402,7 +415,10 @@ impl Learner {
                 });
             }
         }
-        std::mem::swap(&mut self.buffers.critic_now, &mut self.buffers.critic_next);
+        std::mem::swap(
+            &mut self.buffers.features_now,
+            &mut self.buffers.features_next,
+        );
 
         // Lines 8, 18–19: the next compensation.
         self.state
@@ -467,8 +483,8 @@ impl Learner {
         )
     }
 
-    /// Fires every critic at `state` into the `critic_next` buffers and records its value and
-    /// gradient there (parameters as they are now), and the aggregation weights `ν_j(φ_r)`.
+    /// Fires every critic at `state` into the `critic_firings` buffers and records its value and
+    /// gradient (parameters as they are now), and the aggregation weights `ν_j(φ_r)`.
     #[inline(always)]
     fn evaluate_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
         let config = &self.state.config;
@@ -485,14 +501,14 @@ impl Learner {
             &buffers.centers,
             config.wrap_angle_error,
             config.pruning_tolerance,
-            &mut buffers.critic_next,
+            &mut buffers.critic_firings,
         );
         for (j, critic) in critics.iter().enumerate() {
-            let firing = &buffers.critic_next[j];
+            let firing = &buffers.critic_firings[j];
             let gradient = &mut buffers.next_gradients[j];
             buffers.next_values[j] = match config.value_gradient {
                 ValueGradient::Full => {
-                    crate::pair_wide::output_and_jacobian(critic, firing, gradient, buffers.wide)
+                    pair_wide::output_and_jacobian(critic, firing, gradient, buffers.wide)
                 }
                 ValueGradient::ConsequentOnly => {
                     critic.pair_output_and_consequent_jacobian(firing, gradient)
@@ -546,16 +562,19 @@ impl Learner {
             &self.buffers.centers,
             config.wrap_angle_error,
             config.pruning_tolerance,
-            &mut self.buffers.critic_now,
+            &mut self.buffers.critic_firings,
         );
-        for ((value, critic), firing) in self
-            .buffers
+        let buffers = &mut self.buffers;
+        for (((value, critic), firing), features) in buffers
             .now_values
             .iter_mut()
             .zip(&self.state.critics)
-            .zip(&self.buffers.critic_now)
+            .zip(&buffers.critic_firings)
+            .zip(&mut buffers.features_now)
         {
-            *value = critic.pair_output(firing);
+            features.form(firing, buffers.wide);
+            // `RuleBase::pair_output`'s sum, which the TD(λ) pass also takes.
+            *value = pair_wide::dot(critic.params(), features.values());
         }
     }
 

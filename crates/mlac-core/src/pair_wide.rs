@@ -8,6 +8,11 @@
 //! the same products in the same order as the portable loop. A rule whose window would pass the
 //! end of the parameters is added lane by lane. The rest (the row sums with `μ_a`, `μ'_a` and the
 //! regressor, the scatter into the Jacobian) is the portable code's, in its order.
+//!
+//! [`Features`] forms a critic's features `∂W/∂θ = μ_a (ν_b r_k)` from a firing buffer without
+//! features, with the products `fuzzy-sets` takes (so the same numbers), four at a time.
+
+use std::ops::Range;
 
 use fuzzy_sets::{Consequent, PairFiring, RuleBase};
 
@@ -147,6 +152,147 @@ fn scatter(critic: &RuleBase, d_antecedent: [f64; 2], d_regressor: &[f64], jac: 
     }
 }
 
+/// The features `∂W/∂θ` of one critic at one state: `μ_a · (ν_b r_k)` at `(a N_2 + b) P + k`,
+/// zero outside the kept rows, as [`PairFiring::features`] holds them (the same products, so
+/// the same bits; a test checks it).
+#[derive(Debug, Clone)]
+pub(crate) struct Features {
+    values: Vec<f64>,
+    /// The rows that may hold non-zero values (the first variable's kept span when formed).
+    rows: Range<usize>,
+    /// `ν_b r_k` at `b P + k`, and `LANES` entries of room for windows of 4 past the last.
+    row_features: Vec<f64>,
+}
+
+impl Features {
+    /// Zero features for `critic` (two antecedents, one output).
+    pub(crate) fn new(critic: &RuleBase) -> Self {
+        let n_rows = critic.antecedents()[0].partition.n_terms();
+        Self {
+            values: vec![0.0; critic.n_features()],
+            rows: 0..n_rows,
+            row_features: vec![0.0; critic.n_features() / n_rows + LANES],
+        }
+    }
+
+    /// The features, length `critic.n_features()`.
+    #[inline(always)]
+    pub(crate) fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Forms the features of `firing` (of the critic these were made for), with 256-bit
+    /// vectors when `wide`.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub(crate) fn form(&mut self, firing: &PairFiring, wide: bool) {
+        let (mu, nu, regressor) = (firing.degrees(0), firing.degrees(1), firing.regressor());
+        let width = nu.len() * regressor.len();
+        assert!(
+            self.values.len() == mu.len() * width && self.row_features.len() == width + LANES,
+            "features of another critic"
+        );
+        let rows = firing.span(0);
+        let touched = self.rows.start.min(rows.start)..self.rows.end.max(rows.end);
+        self.rows = rows.clone();
+        #[cfg(target_arch = "x86_64")]
+        if wide && regressor.len() <= LANES {
+            // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+            unsafe { self.form_avx2(mu, nu, regressor, rows, touched) };
+            return;
+        }
+        let _ = wide;
+        let p = regressor.len();
+        for (block, &n) in self.row_features[..width].chunks_exact_mut(p).zip(nu) {
+            for (f, &r) in block.iter_mut().zip(regressor) {
+                *f = n * r;
+            }
+        }
+        let row_features = &self.row_features[..width];
+        for a in touched {
+            let row = &mut self.values[a * width..(a + 1) * width];
+            if rows.contains(&a) && mu[a] != 0.0 {
+                for (f, &g) in row.iter_mut().zip(row_features) {
+                    *f = mu[a] * g;
+                }
+            } else {
+                row.fill(0.0);
+            }
+        }
+    }
+
+    /// [`Features::form`] with 256-bit vectors: each `ν_b [r; 1]` as one window of 4 (the
+    /// next window overwrites the lanes past `P`), each row four features at a time.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    fn form_avx2(
+        &mut self,
+        mu: &[f64],
+        nu: &[f64],
+        regressor: &[f64],
+        rows: Range<usize>,
+        touched: Range<usize>,
+    ) {
+        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd};
+        let p = regressor.len();
+        let width = nu.len() * p;
+        let mut r = [0.0; LANES];
+        r[..p].copy_from_slice(regressor);
+        // SAFETY: `r` has 4 entries.
+        let r = unsafe { _mm256_loadu_pd(r.as_ptr()) };
+        let out = self.row_features.as_mut_ptr();
+        for (b, &n) in nu.iter().enumerate() {
+            // SAFETY: `b P + 4 ≤ width + LANES = row_features.len()` (checked by `form`).
+            unsafe { _mm256_storeu_pd(out.add(b * p), _mm256_mul_pd(_mm256_set1_pd(n), r)) };
+        }
+        let row_features = &self.row_features[..width];
+        let blocks = width / LANES;
+        let touched_rows = self.values[touched.start * width..touched.end * width]
+            .chunks_exact_mut(width)
+            .zip(&mu[touched.clone()]);
+        for (a, (row, &mu)) in touched.zip(touched_rows) {
+            if rows.contains(&a) && mu != 0.0 {
+                let m = _mm256_set1_pd(mu);
+                let (source, target) = (row_features.as_ptr(), row.as_mut_ptr());
+                for i in 0..blocks {
+                    // SAFETY: `4 i + 4 ≤ width`, the length of both `row_features` and `row`.
+                    unsafe {
+                        let g = _mm256_loadu_pd(source.add(LANES * i));
+                        _mm256_storeu_pd(target.add(LANES * i), _mm256_mul_pd(m, g));
+                    }
+                }
+                for (f, &g) in row[blocks * LANES..]
+                    .iter_mut()
+                    .zip(&row_features[blocks * LANES..])
+                {
+                    *f = mu * g;
+                }
+            } else {
+                row.fill(0.0);
+            }
+        }
+    }
+}
+
+/// `⟨a, b⟩` in the order of [`RuleBase::pair_output`] and of the TD(λ) pass: four partial
+/// sums over the blocks of 4, `(s_0 + s_1) + (s_2 + s_3)`, plus the remainder in order from 0.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (blocks_a, blocks_b) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
+    let mut tail = 0.0;
+    for (x, y) in blocks_a.remainder().iter().zip(blocks_b.remainder()) {
+        tail += x * y;
+    }
+    let mut partial = [0.0; 4];
+    for (x, y) in blocks_a.zip(blocks_b) {
+        for k in 0..4 {
+            partial[k] += x[k] * y[k];
+        }
+    }
+    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
+}
+
 /// A slice of length `N` as an array reference (the callers slice exactly `N` entries).
 #[inline(always)]
 fn fixed<const N: usize>(slice: &[f64]) -> &[f64; N] {
@@ -238,5 +384,51 @@ mod tests {
             }
         }
         assert_eq!(checked, 4 * 4 * 3 * inputs.len() * 2);
+    }
+
+    #[test]
+    fn formed_features_are_the_firings_features_over_moving_spans() {
+        // A walk whose kept spans move, shrink and grow (the rows written last time must be
+        // cleared), at every regressor length, pruned and exact.
+        let walk: Vec<[f64; 2]> = (0..40)
+            .map(|k| {
+                let t = k as f64;
+                [3.4 * (0.37 * t).sin(), 27.0 * (0.23 * t).cos()]
+            })
+            .collect();
+        for slopes in 0..4 {
+            let critic = critic(9, 11, slopes);
+            for tolerance in [0.0, 1e-10, 1e-3] {
+                let mut lean = critic.new_pair_firing_without_features().expect("pair");
+                let mut full = critic.new_pair_firing().expect("pair");
+                let mut formed = [false, wide_vectors()].map(|wide| (wide, Features::new(&critic)));
+                for x in &walk {
+                    critic.fire_pair(x, tolerance, &mut lean);
+                    critic.fire_pair(x, tolerance, &mut full);
+                    assert!(lean.features().is_empty() && lean.row_features().is_empty());
+                    let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    for (wide, features) in &mut formed {
+                        features.form(&lean, *wide);
+                        let case =
+                            format!("P {}, tol {tolerance}, x {x:?}, wide {wide}", slopes + 1);
+                        assert_eq!(bits(features.values()), bits(full.features()), "{case}");
+                        assert_eq!(
+                            dot(critic.params(), features.values()).to_bits(),
+                            critic.pair_output(&full).to_bits(),
+                            "{case}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "pair firing buffer without features")]
+    fn the_pair_output_of_a_firing_without_features_panics() {
+        let critic = critic(3, 4, 2);
+        let mut lean = critic.new_pair_firing_without_features().expect("pair");
+        critic.fire_pair(&[0.1, 0.2], 0.0, &mut lean);
+        let _ = critic.pair_output(&lean);
     }
 }

@@ -103,7 +103,6 @@ impl TdLambda {
 
     /// [`TdLambda::update_pair`] with the vector width decided by the caller (`wide` only where
     /// [`wide_vectors`] holds).
-    #[inline(always)]
     pub(crate) fn update_pair_with(
         &self,
         critic: &mut RuleBase,
@@ -111,7 +110,6 @@ impl TdLambda {
         transition: PairTransition<'_>,
         wide: bool,
     ) -> PairUpdate {
-        assert_eq!(trace.len(), critic.n_params(), "trace length");
         let PairTransition {
             now,
             value_now,
@@ -119,17 +117,54 @@ impl TdLambda {
             value_next,
             reward,
         } = transition;
-        let delta = reward + self.discount * value_next - value_now;
+        let features = FeatureTransition {
+            now: now.features(),
+            value_now,
+            next: next.features(),
+            value_next,
+            reward,
+        };
+        self.update_dense(critic, trace, features, wide)
+    }
+
+    /// The pass of [`TdLambda::update_pair`] from the features of `x_k` and `x_{k+1}` (each of
+    /// length `critic.n_params()`).
+    #[inline(always)]
+    pub(crate) fn update_dense(
+        &self,
+        critic: &mut RuleBase,
+        trace: &mut [f64],
+        transition: FeatureTransition<'_>,
+        wide: bool,
+    ) -> PairUpdate {
+        let n = critic.n_params();
+        assert_eq!(trace.len(), n, "trace length");
+        assert!(
+            transition.now.len() == n && transition.next.len() == n,
+            "features of another critic, or a pair firing buffer without features"
+        );
+        let delta =
+            transition.reward + self.discount * transition.value_next - transition.value_now;
         let pass = DensePass {
             literal: self.order == TraceOrder::Literal,
             decay: self.trace_decay * self.discount,
             step: self.learning_rate * delta,
-            features: now.features(),
-            features_next: next.features(),
+            features: transition.now,
+            features_next: transition.next,
         };
         let value_next = pass.run_dispatched(critic.params_mut(), trace, wide);
         PairUpdate { delta, value_next }
     }
+}
+
+/// [`PairTransition`] with the features themselves.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FeatureTransition<'a> {
+    pub(crate) now: &'a [f64],
+    pub(crate) value_now: f64,
+    pub(crate) next: &'a [f64],
+    pub(crate) value_next: f64,
+    pub(crate) reward: f64,
 }
 
 /// Whether the dense pass may use 256-bit vectors (AVX2, detected at run time and cached by

@@ -72,7 +72,8 @@ impl PairFiring {
     /// `ν_b r_k` at `b P + k` (length `N_2 P`, zero outside the kept terms): the features of
     /// row `a` of the parameters are `μ_a` times these,
     /// `∂y/∂θ[(a N_2 + b) P + k] = μ_a · row_features[b P + k]`, and the output is
-    /// `Σ_a μ_a ⟨θ_a, row_features⟩` with `θ_a = θ[a N_2 P .. (a + 1) N_2 P]`.
+    /// `Σ_a μ_a ⟨θ_a, row_features⟩` with `θ_a = θ[a N_2 P .. (a + 1) N_2 P]`. Empty for a
+    /// buffer from [`RuleBase::new_pair_firing_without_features`].
     #[inline]
     pub fn row_features(&self) -> &[f64] {
         &self.row_features
@@ -80,6 +81,7 @@ impl PairFiring {
 
     /// `∂y/∂θ`, the features `μ_a ν_b r_k` at `θ[(a N_2 + b) P + k]` (zero outside the kept
     /// terms), in full: what a dense pass over the parameters (a TD(λ) trace update) reads.
+    /// Empty for a buffer from [`RuleBase::new_pair_firing_without_features`].
     #[inline]
     pub fn features(&self) -> &[f64] {
         &self.features
@@ -114,12 +116,31 @@ impl RuleBase {
     /// Errors: [`FuzzyError::BadStructure`] unless the rule base has exactly two antecedents and
     /// one output.
     pub fn new_pair_firing(&self) -> Result<PairFiring, FuzzyError> {
+        self.pair_firing_buffer(true)
+    }
+
+    /// A buffer for [`RuleBase::fire_pair`] that keeps the per-variable degrees, the spans and
+    /// the regressor but forms no features: its [`PairFiring::row_features`] and
+    /// [`PairFiring::features`] are empty, and [`RuleBase::pair_output`] and
+    /// [`RuleBase::add_pair_features`] panic on it. For callers that form the features
+    /// `μ_a (ν_b r_k)` themselves (with those products, they are the same numbers).
+    ///
+    /// Errors: as [`RuleBase::new_pair_firing`].
+    pub fn new_pair_firing_without_features(&self) -> Result<PairFiring, FuzzyError> {
+        self.pair_firing_buffer(false)
+    }
+
+    fn pair_firing_buffer(&self, features: bool) -> Result<PairFiring, FuzzyError> {
         if self.antecedents.len() != 2 || self.n_outputs != 1 {
             return Err(FuzzyError::BadStructure(
                 "pair evaluation needs exactly 2 antecedents and 1 output",
             ));
         }
         let sizes = [0, 1].map(|e| self.antecedents[e].partition.n_terms());
+        let (row_features, features) = match features {
+            true => (sizes[1] * self.regressor_len(), self.n_features()),
+            false => (0, 0),
+        };
         Ok(PairFiring {
             degrees: sizes.map(|n| vec![0.0; n]),
             derivatives: sizes.map(|n| vec![0.0; n]),
@@ -127,8 +148,8 @@ impl RuleBase {
             inputs: [f64::NAN; 2],
             tolerance: f64::NAN,
             regressor: vec![0.0; self.regressor_len()],
-            row_features: vec![0.0; sizes[1] * self.regressor_len()],
-            features: vec![0.0; self.n_features()],
+            row_features: vec![0.0; row_features],
+            features: vec![0.0; features],
         })
     }
 
@@ -193,6 +214,10 @@ impl RuleBase {
         if let Some(last) = firing.regressor.last_mut() {
             *last = 1.0;
         }
+        if firing.features.is_empty() {
+            // A buffer without features.
+            return;
+        }
         match firing.regressor.len() {
             1 => row_features::<1>(firing),
             2 => row_features::<2>(firing),
@@ -230,6 +255,7 @@ impl RuleBase {
     #[inline]
     pub fn pair_output(&self, firing: &PairFiring) -> f64 {
         self.check_pair(firing);
+        check_features(firing);
         dot(&self.params, &firing.features)
     }
 
@@ -249,6 +275,7 @@ impl RuleBase {
     /// `out += scale · ∂y/∂θ` (the features `μ_a ν_b r_k` at `θ[(a N_2 + b) P + k]`).
     pub fn add_pair_features(&self, firing: &PairFiring, scale: f64, out: &mut [f64]) {
         self.check_pair(firing);
+        check_features(firing);
         assert_eq!(out.len(), self.n_features(), "feature length");
         for (o, f) in out.iter_mut().zip(&firing.features) {
             *o += scale * f;
@@ -420,6 +447,17 @@ fn row_features<const W: usize>(firing: &mut PairFiring) {
             block[k] = nu * regressor[k];
         }
     }
+}
+
+/// Panics for a buffer from [`RuleBase::new_pair_firing_without_features`] (a programming
+/// error: it has no features to read).
+#[inline]
+fn check_features(firing: &PairFiring) {
+    // Every rule base has at least one parameter, so only such a buffer has no features.
+    assert!(
+        !firing.features.is_empty(),
+        "pair firing buffer without features"
+    );
 }
 
 /// From the first to the last non-zero degree when pruning (the kept terms), everything when
