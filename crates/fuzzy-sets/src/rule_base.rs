@@ -492,6 +492,15 @@ impl RuleBase {
     /// parts, summed in local accumulators and scattered into `jac` at the end.
     #[inline]
     fn accumulate(&self, firing: &Firing, y: &mut [f64], jac: Option<(&mut [f64], JacobianParts)>) {
+        if self.n_outputs == 2 {
+            match self.regressor_len() {
+                1 => return self.accumulate_outputs::<1, 2>(firing, y, jac),
+                2 => return self.accumulate_outputs::<2, 2>(firing, y, jac),
+                3 => return self.accumulate_outputs::<3, 2>(firing, y, jac),
+                4 => return self.accumulate_outputs::<4, 2>(firing, y, jac),
+                _ => {}
+            }
+        }
         match self.regressor_len() {
             1 => self.accumulate_with::<1>(firing, y, jac),
             2 => self.accumulate_with::<2>(firing, y, jac),
@@ -509,10 +518,6 @@ impl RuleBase {
         y: &mut [f64],
         mut jac: Option<(&mut [f64], JacobianParts)>,
     ) {
-        if W != 0 && self.n_outputs == 2 {
-            self.accumulate_outputs::<W, 2>(firing, y, jac);
-            return;
-        }
         if W != 0 && self.n_outputs == 1 {
             // One output, regressor length known: fixed-size blocks the compiler unrolls.
             let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
@@ -619,16 +624,33 @@ impl RuleBase {
     /// [`Self::accumulate_with`] for `M` outputs and a regressor of `W` entries, both known at
     /// compile time: the same sums in the same order as the general loop, one pass over the
     /// rules for all outputs.
-    #[inline]
+    #[inline(always)]
     fn accumulate_outputs<const W: usize, const M: usize>(
         &self,
         firing: &Firing,
         y: &mut [f64],
         jac: Option<(&mut [f64], JacobianParts)>,
     ) {
+        if self.antecedents.len() == 1 {
+            self.accumulate_outputs_with::<W, M, 1>(firing, y, jac);
+        } else {
+            self.accumulate_outputs_with::<W, M, 0>(firing, y, jac);
+        }
+    }
+
+    /// [`Self::accumulate_outputs`] for `A` antecedents known at compile time, or any for
+    /// `A = 0`.
+    #[inline(always)]
+    fn accumulate_outputs_with<const W: usize, const M: usize, const A: usize>(
+        &self,
+        firing: &Firing,
+        y: &mut [f64],
+        jac: Option<(&mut [f64], JacobianParts)>,
+    ) {
         let regressor: &[f64; W] = fixed(&firing.regressor[..W]);
-        let n_antecedents = self.antecedents.len();
-        let n_regressors = self.regressors.len();
+        let n_antecedents = if A == 0 { self.antecedents.len() } else { A };
+        // Every consequent has one regressor entry more than it has regressors (the constant).
+        debug_assert_eq!(self.regressors.len(), W - 1);
         let parts = jac.as_ref().map(|(_, parts)| *parts);
         let mut value = [0.0; M];
         let mut d_antecedent = [[0.0; FAST_PATH_LIMIT]; M];
@@ -646,7 +668,7 @@ impl RuleBase {
                             *acc += d_weight * local;
                         }
                     }
-                    for (acc, b) in d_regressor[o][..n_regressors].iter_mut().zip(beta) {
+                    for (acc, b) in d_regressor[o][..W - 1].iter_mut().zip(beta) {
                         *acc += weight * b;
                     }
                 }
@@ -844,6 +866,7 @@ fn add_param_gradient(
 
 /// `target += step Σ_o w_o ∂y_o/∂θ` for a regressor of `W` entries known at compile time, or of
 /// `width` entries for `W = 0`.
+#[inline]
 fn add_param_gradient_with<const W: usize>(
     firing: &Firing,
     n_outputs: usize,
