@@ -113,6 +113,10 @@ pub struct Firing {
     /// `∂ω_k/∂z_e` of active rule `k`, at `k · D + e`.
     weight_derivatives: Vec<f64>,
     regressor: Vec<f64>,
+    /// The antecedent inputs `z_e` and the tolerance the degrees were computed for (NaN
+    /// before the first firing), so that [`RuleBase::fire_sharing`] can tell a reusable one.
+    inputs: Vec<f64>,
+    tolerance: f64,
 }
 
 impl Firing {
@@ -275,6 +279,8 @@ impl RuleBase {
             weights: Vec::with_capacity(self.n_rules),
             weight_derivatives: Vec::with_capacity(self.n_rules * n_antecedents),
             regressor: vec![0.0; self.regressor_len()],
+            inputs: vec![f64::NAN; n_antecedents],
+            tolerance: f64::NAN,
         }
     }
 
@@ -292,16 +298,66 @@ impl RuleBase {
     /// `2 ε / (1 - ε) · max_i |β_iᵀ[r; 1]|` of the exact one. `tolerance = 0` is exact.
     #[inline]
     pub fn fire_pruned(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
+        self.fire_sharing(x, tolerance, firing, None);
+    }
+
+    /// As [`RuleBase::fire_pruned`], but antecedent `e` of `shared = Some((e, source, from))`
+    /// copies its degrees from `from`, a firing of the rule base `source`, when they are the
+    /// same computation: antecedent `e` of `source` has a partition that computes alike (equal
+    /// terms, or for equidistant Gaussians of one width the same grid), and `from` was fired
+    /// with the same value of that input and the same tolerance. Otherwise it computes them.
+    /// For rule bases over a common variable (an actor and a process model over φ at the same
+    /// state), this evaluates that partition once.
+    #[inline]
+    pub fn fire_sharing(
+        &self,
+        x: &[f64],
+        tolerance: f64,
+        firing: &mut Firing,
+        shared: Option<(usize, &RuleBase, &Firing)>,
+    ) {
         assert_eq!(x.len(), self.n_inputs, "input length");
-        assert_eq!(
-            firing.degrees.len(),
-            self.n_terms_total,
+        assert!(
+            firing.degrees.len() == self.n_terms_total
+                && firing.inputs.len() == self.antecedents.len(),
             "firing buffer of another rule base"
         );
-        if let [antecedent] = &self.antecedents[..] {
-            self.fire_single(antecedent, x[antecedent.input], tolerance, firing);
+        for (e, antecedent) in self.antecedents.iter().enumerate() {
+            let z = x[antecedent.input];
+            let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
+            let copied = shared.is_some_and(|(shared_e, source, from)| {
+                let reusable = shared_e == e
+                    && from.inputs.get(e) == Some(&z)
+                    && from.tolerance == tolerance
+                    && from.degrees.len() == source.n_terms_total
+                    && source
+                        .antecedents
+                        .get(e)
+                        .is_some_and(|a| a.partition.computes_like(&antecedent.partition));
+                if reusable {
+                    let from_range = source.term_offsets[e]..source.term_offsets[e] + range.len();
+                    firing.degrees[range.clone()]
+                        .copy_from_slice(&from.degrees[from_range.clone()]);
+                    firing.derivatives[range.clone()]
+                        .copy_from_slice(&from.derivatives[from_range]);
+                }
+                reusable
+            });
+            if !copied {
+                antecedent.partition.normalized_degrees_pruned(
+                    z,
+                    tolerance,
+                    &mut firing.degrees[range.clone()],
+                    &mut firing.derivatives[range],
+                );
+            }
+            firing.inputs[e] = z;
+        }
+        firing.tolerance = tolerance;
+        if self.antecedents.len() == 1 {
+            self.single_rules(tolerance, firing);
         } else {
-            self.fire_grid(x, tolerance, firing);
+            self.grid_rules(tolerance, firing);
         }
         for (out, regressor) in firing.regressor.iter_mut().zip(&self.regressors) {
             *out = regressor.scale * x[regressor.input];
@@ -311,10 +367,10 @@ impl RuleBase {
         }
     }
 
-    /// [`RuleBase::fire_pruned`]'s degrees and rules for one antecedent: the rules are its
-    /// terms, so the kept degrees are copied as they are (no grid to expand).
+    /// The rules of one antecedent from its degrees: the rules are its terms, so the kept
+    /// degrees are copied as they are (no grid to expand).
     #[inline]
-    fn fire_single(&self, antecedent: &Antecedent, z: f64, tolerance: f64, firing: &mut Firing) {
+    fn single_rules(&self, tolerance: f64, firing: &mut Firing) {
         let Firing {
             degrees,
             derivatives,
@@ -323,9 +379,6 @@ impl RuleBase {
             weight_derivatives,
             ..
         } = firing;
-        antecedent
-            .partition
-            .normalized_degrees_pruned(z, tolerance, degrees, derivatives);
         rules.clear();
         weights.clear();
         weight_derivatives.clear();
@@ -344,21 +397,13 @@ impl RuleBase {
         }
     }
 
-    /// [`RuleBase::fire_pruned`]'s degrees and rules for several antecedents: the kept terms
-    /// of each, then the grid of their combinations.
+    /// The rules of several antecedents from their degrees: the kept terms of each, then the
+    /// grid of their combinations.
     #[inline]
-    fn fire_grid(&self, x: &[f64], tolerance: f64, firing: &mut Firing) {
+    fn grid_rules(&self, tolerance: f64, firing: &mut Firing) {
         firing.active_terms.clear();
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
-            let z = x[antecedent.input];
-            let (degrees, derivatives) = (
-                &mut firing.degrees[range.clone()],
-                &mut firing.derivatives[range.clone()],
-            );
-            antecedent
-                .partition
-                .normalized_degrees_pruned(z, tolerance, degrees, derivatives);
             let before = firing.active_terms.len();
             if tolerance > 0.0 {
                 firing

@@ -767,6 +767,55 @@ proptest! {
     }
 }
 
+proptest! {
+    #[test]
+    fn grid_sharing_copies_only_the_same_computation(
+        rule_base in rule_base(),
+        other_partition in partition(),
+        places in places(),
+        tolerance in pruning_tolerance(),
+    ) {
+        let x = inputs(&rule_base, &places);
+        let fired = |rule_base: &RuleBase, x: &[f64], tolerance: f64| {
+            let mut firing = rule_base.new_firing();
+            rule_base.fire_pruned(x, tolerance, &mut firing);
+            firing
+        };
+        let own = fired(&rule_base, &x, tolerance);
+        let mut shared = rule_base.new_firing();
+        for e in 0..rule_base.antecedents().len() {
+            // The same rule base as source: the copy is the computation itself.
+            rule_base.fire_sharing(&x, tolerance, &mut shared, Some((e, &rule_base, &own)));
+            prop_assert_eq!(&shared, &own);
+            // A source whose antecedent `e` differs, or whose firing was at another input or
+            // tolerance: nothing may be copied.
+            let mut antecedents = rule_base.antecedents().to_vec();
+            antecedents[e] = Antecedent {
+                input: antecedents[e].input,
+                partition: other_partition.clone(),
+            };
+            let source = RuleBase::new(
+                rule_base.n_inputs(),
+                antecedents,
+                rule_base.consequent().clone(),
+                rule_base.n_outputs(),
+            )
+            .expect("valid");
+            let from_other = fired(&source, &x, tolerance);
+            rule_base.fire_sharing(&x, tolerance, &mut shared, Some((e, &source, &from_other)));
+            prop_assert_eq!(&shared, &own);
+            let mut elsewhere = x.clone();
+            elsewhere[rule_base.antecedents()[e].input] += 0.25;
+            let moved = fired(&rule_base, &elsewhere, tolerance);
+            rule_base.fire_sharing(&x, tolerance, &mut shared, Some((e, &rule_base, &moved)));
+            prop_assert_eq!(&shared, &own);
+            let retolerated = fired(&rule_base, &x, tolerance + 1e-3);
+            rule_base.fire_sharing(&x, tolerance, &mut shared, Some((e, &rule_base, &retolerated)));
+            prop_assert_eq!(&shared, &own);
+        }
+    }
+}
+
 #[test]
 fn pair_firing_needs_two_antecedents_and_one_output() {
     let partition = Partition::gaussian_equidistant(0.0, 1.0, 3, 0.1).unwrap();

@@ -340,9 +340,15 @@ impl Learner {
         // Process model at (x_k, u_k), parameters θ_k.
         let model_inputs = [trial.state[ANGLE], trial.state[VELOCITY], model_input];
         let (mut prediction, mut model_jacobian) = ([0.0; 2], [0.0; 6]);
-        self.state
-            .model
-            .fire(&model_inputs, &mut self.buffers.model);
+        // The model's φ partition is the actor's (in the paper's configuration): its degrees
+        // at x_k are those the actor was fired with, and are copied when the rule base can
+        // tell they are the same computation.
+        self.state.model.fire_sharing(
+            &model_inputs,
+            0.0,
+            &mut self.buffers.model,
+            Some((0, &self.state.actor, &self.buffers.actor_now)),
+        );
         self.state.model.output_and_jacobian(
             &self.buffers.model,
             &mut prediction,
