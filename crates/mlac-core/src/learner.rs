@@ -63,6 +63,8 @@ struct Buffers {
     features_next: Vec<Features>,
     aggregation: Vec<f64>,
     aggregation_derivative: Vec<f64>,
+    /// The `φ_r` (its bits) that `aggregation` was computed for: a trial keeps its reference.
+    aggregation_reference: Option<u64>,
     next_values: Vec<f64>,
     /// `W_j(x_k)` with the current parameters (kept up to date by the TD updates).
     now_values: Vec<f64>,
@@ -177,6 +179,7 @@ impl Learner {
             features_next: features(),
             aggregation: vec![0.0; state.critics.len()],
             aggregation_derivative: vec![0.0; state.critics.len()],
+            aggregation_reference: None,
             next_values: vec![0.0; state.critics.len()],
             now_values: vec![0.0; state.critics.len()],
             next_gradients: vec![[0.0; 2]; state.critics.len()],
@@ -495,11 +498,15 @@ impl Learner {
     fn evaluate_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
         let config = &self.state.config;
         let buffers = &mut self.buffers;
-        buffers.reference.normalized_degrees(
-            reference[ANGLE],
-            &mut buffers.aggregation,
-            &mut buffers.aggregation_derivative,
-        );
+        let reference_bits = reference[ANGLE].to_bits();
+        if buffers.aggregation_reference != Some(reference_bits) {
+            buffers.reference.normalized_degrees(
+                reference[ANGLE],
+                &mut buffers.aggregation,
+                &mut buffers.aggregation_derivative,
+            );
+            buffers.aggregation_reference = Some(reference_bits);
+        }
         let critics = &self.state.critics;
         fire_critics(
             critics,
