@@ -1,5 +1,7 @@
 //! Partitions: the fuzzy terms of one antecedent variable, and their normalised degrees.
 
+use std::ops::Range;
+
 use serde::{Deserialize, Serialize};
 
 use crate::{FuzzyError, Membership};
@@ -224,13 +226,8 @@ impl Partition {
             degrees.fill(f64::NAN);
             derivatives.fill(f64::NAN);
         } else if let Some(uniform) = &self.uniform {
-            // At most 1, the relative degree of the largest term, which is always kept.
-            let cutoff = if tolerance > 0.0 {
-                tolerance.min(1.0)
-            } else {
-                0.0
-            };
-            self.normalized_uniform(uniform, z, cutoff, degrees, derivatives);
+            let all = 0..degrees.len();
+            self.normalized_uniform(uniform, z, cutoff(tolerance), degrees, derivatives, all);
         } else if self.all_gaussian {
             // At most 0, the shifted log-degree of the largest term, which is always kept.
             let log_cutoff = if tolerance > 0.0 {
@@ -249,6 +246,54 @@ impl Partition {
                         *d = 0.0;
                     }
                 }
+            }
+        }
+    }
+
+    /// [`Partition::normalized_degrees_pruned`] into buffers that are zero outside `previous`
+    /// (what the last call returned, or everything), returning the kept span: from the first
+    /// to the last non-zero degree when `tolerance > 0`, every term when it is 0. The buffers
+    /// are left zero outside the span. Equidistant Gaussians clear only the part of `previous`
+    /// the new span leaves; the others write every entry.
+    #[inline(always)]
+    pub(crate) fn normalized_degrees_span(
+        &self,
+        z: f64,
+        tolerance: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+        previous: Range<usize>,
+    ) -> Range<usize> {
+        let all = 0..degrees.len();
+        match &self.uniform {
+            Some(uniform) if z.is_finite() => {
+                let previous = previous.start.min(all.end)..previous.end.min(all.end);
+                let kept = self.normalized_uniform(
+                    uniform,
+                    z,
+                    cutoff(tolerance),
+                    degrees,
+                    derivatives,
+                    previous,
+                );
+                if tolerance > 0.0 {
+                    // A kept degree can round to 0 in the normalisation only for a tolerance
+                    // near the smallest subnormal: trimmed, the span is `kept_span`'s.
+                    let (mut start, mut end) = (kept.start, kept.end);
+                    while start + 1 < end && degrees[start] == 0.0 {
+                        start += 1;
+                    }
+                    while end > start + 1 && degrees[end - 1] == 0.0 {
+                        end -= 1;
+                    }
+                    start..end
+                } else {
+                    all
+                }
+            }
+            _ => {
+                self.normalized_degrees_pruned(z, tolerance, degrees, derivatives);
+                kept_span(degrees, tolerance)
             }
         }
     }
@@ -292,6 +337,9 @@ impl Partition {
     /// `dω_a/dz = ω_a (c_a - Σ_b ω_b c_b) / s2` (the log-degree slopes differ by
     /// `(c_a - c_b) / s2`, which stays exact far out where `z - c_a` rounds alike). Terms with
     /// relative degree `e_a < cutoff` are 0; `cutoff ≤ 1`, so `m` is always kept.
+    ///
+    /// On entry the buffers may be non-zero only in `dirty`; returns the kept terms, outside
+    /// which they are zero on return.
     #[inline(always)]
     fn normalized_uniform(
         &self,
@@ -300,7 +348,8 @@ impl Partition {
         cutoff: f64,
         degrees: &mut [f64],
         derivatives: &mut [f64],
-    ) {
+        dirty: Range<usize>,
+    ) -> Range<usize> {
         let n = self.centers.len();
         let position = (z - uniform.first) / uniform.spacing;
         let nearest = if position <= 0.0 {
@@ -362,12 +411,17 @@ impl Partition {
         for (k, (d, w)) in kept_derivatives.iter_mut().zip(kept.iter()).enumerate() {
             *d = *w * (center(low + k) - mean_center) * uniform.inv_width;
         }
-        // The terms outside the kept ones (a few stores: cheaper than clearing all first).
+        // The terms outside the kept ones that may hold values (a few stores: cheaper than
+        // clearing all first).
         for values in [&mut degrees[..], &mut derivatives[..]] {
-            let (before, rest) = values.split_at_mut(low);
-            before.iter_mut().for_each(|v| *v = 0.0);
-            rest[high - low..].iter_mut().for_each(|v| *v = 0.0);
+            if dirty.start < low {
+                values[dirty.start..low.min(dirty.end)].fill(0.0);
+            }
+            if high < dirty.end {
+                values[high.max(dirty.start)..dirty.end].fill(0.0);
+            }
         }
+        low..high
     }
 
     /// [`Partition::normalized_gaussian`] far outside the terms. The softmax only needs the
@@ -520,6 +574,33 @@ fn normalize(sum: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
     }
     for (d, w) in derivatives.iter_mut().zip(degrees.iter()) {
         *d = *w * (*d - mean_slope);
+    }
+}
+
+/// The uniform walk's stop: at most 1, the relative degree of the largest term, which is
+/// always kept; 0 keeps every term that does not underflow.
+#[inline(always)]
+fn cutoff(tolerance: f64) -> f64 {
+    if tolerance > 0.0 {
+        tolerance.min(1.0)
+    } else {
+        0.0
+    }
+}
+
+/// From the first to the last non-zero degree when pruning (the kept terms), everything when
+/// not (or when no degree is non-zero).
+#[inline]
+pub(crate) fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
+    if tolerance > 0.0 {
+        let start = degrees.iter().position(|&w| w != 0.0).unwrap_or(0);
+        let end = degrees
+            .iter()
+            .rposition(|&w| w != 0.0)
+            .map_or(degrees.len(), |last| last + 1);
+        start..end.max(start)
+    } else {
+        0..degrees.len()
     }
 }
 

@@ -768,6 +768,28 @@ proptest! {
 }
 
 proptest! {
+    /// A buffer fired again and again (which clears only what the last span left) holds what a
+    /// fresh one holds.
+    #[test]
+    fn reused_pair_buffers_hold_what_fresh_ones_hold(
+        rule_base in pair_rule_base(),
+        walk in proptest::collection::vec(places(), 1..6),
+        tolerance in pruning_tolerance(),
+    ) {
+        let mut reused = rule_base.new_pair_firing().expect("pair");
+        for places in &walk {
+            let x = inputs(&rule_base, places);
+            rule_base.fire_pair(&x, tolerance, &mut reused);
+            let fresh = fire_pair(&rule_base, &x, tolerance);
+            let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            for e in 0..2 {
+                prop_assert_eq!(reused.span(e), fresh.span(e));
+                prop_assert_eq!(bits(reused.degrees(e)), bits(fresh.degrees(e)));
+            }
+            prop_assert_eq!(bits(reused.features()), bits(fresh.features()));
+        }
+    }
+
     #[test]
     fn grid_sharing_copies_only_the_same_computation(
         rule_base in rule_base(),

@@ -197,13 +197,15 @@ impl RuleBase {
                 firing.derivatives[e].copy_from_slice(&from.derivatives[e]);
                 firing.spans[e] = from.spans[e].clone();
             } else {
-                antecedent.partition.normalized_degrees_pruned(
+                // Outside its span a firing's degrees are zero.
+                let previous = firing.spans[e].clone();
+                firing.spans[e] = antecedent.partition.normalized_degrees_span(
                     z,
                     tolerance,
                     &mut firing.degrees[e],
                     &mut firing.derivatives[e],
+                    previous,
                 );
-                firing.spans[e] = kept_span(&firing.degrees[e], tolerance);
             }
             firing.inputs[e] = z;
         }
@@ -458,20 +460,4 @@ fn check_features(firing: &PairFiring) {
         !firing.features.is_empty(),
         "pair firing buffer without features"
     );
-}
-
-/// From the first to the last non-zero degree when pruning (the kept terms), everything when
-/// exact.
-#[inline]
-fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
-    if tolerance > 0.0 {
-        let start = degrees.iter().position(|&w| w != 0.0).unwrap_or(0);
-        let end = degrees
-            .iter()
-            .rposition(|&w| w != 0.0)
-            .map_or(degrees.len(), |last| last + 1);
-        start..end.max(start)
-    } else {
-        0..degrees.len()
-    }
 }
