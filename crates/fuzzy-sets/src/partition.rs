@@ -34,6 +34,8 @@ pub struct Partition {
     inv_widths: Vec<f64>,
     /// Set when the terms are Gaussians of one width on equidistant centres.
     uniform: Option<Uniform>,
+    /// The grid's own centres `c_0 + a Δ` when `uniform` is set (empty otherwise).
+    grid: Vec<f64>,
 }
 
 /// A partition of `n ≥ 2` Gaussians of one width `s2` on equidistant centres
@@ -54,6 +56,11 @@ struct Uniform {
 }
 
 impl Uniform {
+    /// The grid's centre `c_0 + a Δ` (an index fits an i32, checked by `detect`).
+    fn center(&self, a: usize) -> f64 {
+        self.first + f64::from(a as i32) * self.spacing
+    }
+
     /// The uniform structure of `terms` if they have it: all Gaussian with one width, and
     /// centres within `8 ε (|c_0| + |c_{n-1}|)` of the equidistant grid from `c_0` to `c_{n-1}`
     /// (which every partition built by [`Partition::gaussian_equidistant`] meets).
@@ -103,12 +110,17 @@ impl Partition {
             (Vec::new(), Vec::new())
         };
         let uniform = Uniform::detect(&centers, &inv_widths);
+        let grid = match &uniform {
+            Some(uniform) => (0..terms.len()).map(|a| uniform.center(a)).collect(),
+            None => Vec::new(),
+        };
         Ok(Self {
             terms,
             all_gaussian,
             centers,
             inv_widths,
             uniform,
+            grid,
         })
     }
 
@@ -362,9 +374,8 @@ impl Partition {
         };
         // The grid's own centres (within 8 ε (|c_0| + |c_{n-1}|) of the given ones), so that
         // the degrees depend on the grid alone (see `computes_like`).
-        // (An index fits an i32; the signed conversion is one instruction.)
-        let center = |a: usize| uniform.first + f64::from(a as i32) * uniform.spacing;
-        let distance = z - center(nearest);
+        let grid = &self.grid[..n];
+        let distance = z - grid[nearest];
         let half_step = 0.5 * uniform.spacing * uniform.inv_width;
         // Between the nearest term and its neighbours the exponents are at most 0.
         let (mut low, mut high) = (nearest, nearest + 1);
@@ -404,12 +415,17 @@ impl Partition {
         let inv = 1.0 / sum;
         let mut mean_center = 0.0;
         let (kept, kept_derivatives) = (&mut degrees[low..high], &mut derivatives[low..high]);
-        for (k, w) in kept.iter_mut().enumerate() {
+        let kept_centers = &grid[low..high];
+        for (w, &c) in kept.iter_mut().zip(kept_centers) {
             *w *= inv;
-            mean_center += *w * center(low + k);
+            mean_center += *w * c;
         }
-        for (k, (d, w)) in kept_derivatives.iter_mut().zip(kept.iter()).enumerate() {
-            *d = *w * (center(low + k) - mean_center) * uniform.inv_width;
+        for ((d, w), &c) in kept_derivatives
+            .iter_mut()
+            .zip(kept.iter())
+            .zip(kept_centers)
+        {
+            *d = *w * (c - mean_center) * uniform.inv_width;
         }
         // The terms outside the kept ones that may hold values (a few stores: cheaper than
         // clearing all first).
