@@ -436,7 +436,7 @@ impl RuleBase {
         rules.clear();
         weights.clear();
         weight_derivatives.clear();
-        // Two antecedents (the grid critics) as a direct loop; one is `fire_single`'s.
+        // Two antecedents (the grid critics) as a direct loop; one is `single_rules`'s.
         if n_antecedents == 2 {
             let (first, second) = active_terms.split_at(active_counts[0]);
             let (offset_first, offset_second) = (self.term_offsets[0], self.term_offsets[1]);
