@@ -305,9 +305,9 @@ impl RuleBase {
     /// copies its degrees from `from`, a firing of the rule base `source`, when they are the
     /// same computation: antecedent `e` of `source` has a partition that computes alike (equal
     /// terms, or for equidistant Gaussians of one width the same grid), and `from` was fired
-    /// with the same value of that input and the same tolerance. Otherwise it computes them.
-    /// For rule bases over a common variable (an actor and a process model over φ at the same
-    /// state), this evaluates that partition once.
+    /// with the same value of that input and the same tolerance (compared bit for bit).
+    /// Otherwise it computes them. For rule bases over a common variable (an actor and a
+    /// process model over φ at the same state), this evaluates that partition once.
     #[inline]
     pub fn fire_sharing(
         &self,
@@ -327,8 +327,8 @@ impl RuleBase {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
             let copied = shared.is_some_and(|(shared_e, source, from)| {
                 let reusable = shared_e == e
-                    && from.inputs.get(e) == Some(&z)
-                    && from.tolerance == tolerance
+                    && from.inputs.get(e).map(|v| v.to_bits()) == Some(z.to_bits())
+                    && from.tolerance.to_bits() == tolerance.to_bits()
                     && from.degrees.len() == source.n_terms_total
                     && source
                         .antecedents

@@ -163,7 +163,7 @@ impl RuleBase {
     /// As [`RuleBase::fire_pair`], but antecedent `e` of `shared = Some((e, source, firing))`
     /// copies its degrees from `firing` of the rule base `source` when they are the same
     /// computation: partitions that compute alike (equal terms, or for equidistant Gaussians of
-    /// one width the same grid), the same input value and tolerance. Otherwise it
+    /// one width the same grid), the same input value and tolerance (bit for bit). Otherwise it
     /// computes them. For rule bases that share one antecedent variable (a bank of critics over
     /// `(φ - c_j, φ̇)` shares φ̇), this evaluates that partition once.
     #[inline(always)]
@@ -184,8 +184,8 @@ impl RuleBase {
             let z = x[antecedent.input];
             let reusable = shared.filter(|&(shared_e, source, from)| {
                 shared_e == e
-                    && from.inputs[e] == z
-                    && from.tolerance == tolerance
+                    && from.inputs[e].to_bits() == z.to_bits()
+                    && from.tolerance.to_bits() == tolerance.to_bits()
                     && from.degrees[e].len() == firing.degrees[e].len()
                     && source
                         .antecedents
