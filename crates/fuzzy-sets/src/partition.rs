@@ -290,12 +290,15 @@ impl Partition {
                 );
                 if tolerance > 0.0 {
                     // A kept degree can round to 0 in the normalisation only for a tolerance
-                    // near the smallest subnormal: trimmed, the span is `kept_span`'s.
+                    // near the smallest subnormal: trimmed, the span is `kept_span`'s, and
+                    // the trimmed entries are cleared as the ones outside it are.
                     let (mut start, mut end) = (kept.start, kept.end);
                     while start + 1 < end && degrees[start] == 0.0 {
+                        derivatives[start] = 0.0;
                         start += 1;
                     }
                     while end > start + 1 && degrees[end - 1] == 0.0 {
+                        derivatives[end - 1] = 0.0;
                         end -= 1;
                     }
                     start..end
@@ -607,7 +610,7 @@ fn cutoff(tolerance: f64) -> f64 {
 /// From the first to the last non-zero degree when pruning (the kept terms), everything when
 /// not (or when no degree is non-zero).
 #[inline]
-pub(crate) fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
+fn kept_span(degrees: &[f64], tolerance: f64) -> Range<usize> {
     if tolerance > 0.0 {
         let start = degrees.iter().position(|&w| w != 0.0).unwrap_or(0);
         let end = degrees
@@ -770,6 +773,68 @@ mod tests {
             p.normalized_degrees_pruned(1.2, tolerance, &mut w, &mut d);
             assert_eq!(w, [0.0, 1.0, 0.0, 0.0, 0.0], "tolerance {tolerance}");
             assert_eq!(d, [0.0; 5], "tolerance {tolerance}");
+        }
+    }
+
+    /// Buffers reused through `normalized_degrees_span` (which clears only what the last
+    /// span left) hold what fresh ones hold, bit for bit, also at tolerances where a kept
+    /// degree rounds to 0 and the span is trimmed.
+    #[test]
+    fn reused_span_buffers_hold_what_fresh_ones_hold() {
+        let partitions = [
+            // Neighbours weigh about 0.3 of each other: the walk passes through the subnormal
+            // degrees within the terms, and the sum is large enough to round some to 0.
+            Partition::gaussian_equidistant(-1.0, 1.0, 81, 0.0005).unwrap(),
+            Partition::gaussian_equidistant(-1.0, 1.0, 27, 0.002).unwrap(),
+            Partition::gaussian_equidistant(-3.0, 3.0, 9, 0.1).unwrap(),
+            Partition::new(vec![
+                Membership::Gaussian {
+                    center: -1.0,
+                    width: 0.2,
+                },
+                Membership::Gaussian {
+                    center: 0.3,
+                    width: 0.05,
+                },
+                Membership::Gaussian {
+                    center: 1.0,
+                    width: 0.4,
+                },
+            ])
+            .unwrap(),
+        ];
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for partition in &partitions {
+            let n = partition.n_terms();
+            for tolerance in [0.0, 5e-324, 1e-300, 1e-10, 1e-3] {
+                let (mut degrees, mut derivatives, mut span) = (vec![0.0; n], vec![0.0; n], 0..n);
+                // A sweep over the domain and a little beyond, alternating sides so that
+                // consecutive spans differ.
+                for k in 0..4000 {
+                    let sweep = -1.3 + 2.6 * k as f64 / 4000.0;
+                    let z = if k % 2 == 0 { sweep } else { -0.5 * sweep };
+                    span = partition.normalized_degrees_span(
+                        z,
+                        tolerance,
+                        &mut degrees,
+                        &mut derivatives,
+                        span,
+                    );
+                    let (mut fresh, mut fresh_derivatives) = (vec![0.0; n], vec![0.0; n]);
+                    let fresh_span = partition.normalized_degrees_span(
+                        z,
+                        tolerance,
+                        &mut fresh,
+                        &mut fresh_derivatives,
+                        0..n,
+                    );
+                    let case = format!("n {n}, tolerance {tolerance:e}, z {z}");
+                    assert_eq!(span, fresh_span, "{case}");
+                    assert_eq!(span, kept_span(&fresh, tolerance), "{case}");
+                    assert_eq!(bits(&degrees), bits(&fresh), "{case}");
+                    assert_eq!(bits(&derivatives), bits(&fresh_derivatives), "{case}");
+                }
+            }
         }
     }
 

@@ -327,8 +327,8 @@ impl RuleBase {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
             let copied = shared.is_some_and(|(shared_e, source, from)| {
                 let reusable = shared_e == e
-                    && from.inputs.get(e).map(|v| v.to_bits()) == Some(z.to_bits())
-                    && from.tolerance.to_bits() == tolerance.to_bits()
+                    && same_bits(from.inputs.get(e).copied(), z)
+                    && same_bits(Some(from.tolerance), tolerance)
                     && from.degrees.len() == source.n_terms_total
                     && source
                         .antecedents
@@ -979,6 +979,13 @@ fn trace_and_params_with<const W: usize>(
             *theta += scale * r;
         }
     }
+}
+
+/// Whether `recorded` is `value`, bit for bit, and a number: the NaN a buffer records before
+/// its first firing (or a NaN input) never matches.
+#[inline]
+pub(crate) fn same_bits(recorded: Option<f64>, value: f64) -> bool {
+    !value.is_nan() && recorded.map(f64::to_bits) == Some(value.to_bits())
 }
 
 /// A slice of length `W` as an array reference (the callers slice exactly `W` entries).

@@ -773,7 +773,7 @@ proptest! {
     #[test]
     fn reused_pair_buffers_hold_what_fresh_ones_hold(
         rule_base in pair_rule_base(),
-        walk in proptest::collection::vec(places(), 1..6),
+        walk in proptest::collection::vec(places(), 2..6),
         tolerance in pruning_tolerance(),
     ) {
         let mut reused = rule_base.new_pair_firing().expect("pair");
@@ -785,7 +785,10 @@ proptest! {
             for e in 0..2 {
                 prop_assert_eq!(reused.span(e), fresh.span(e));
                 prop_assert_eq!(bits(reused.degrees(e)), bits(fresh.degrees(e)));
+                prop_assert_eq!(bits(reused.derivatives(e)), bits(fresh.derivatives(e)));
             }
+            prop_assert_eq!(bits(reused.regressor()), bits(fresh.regressor()));
+            prop_assert_eq!(bits(reused.row_features()), bits(fresh.row_features()));
             prop_assert_eq!(bits(reused.features()), bits(fresh.features()));
         }
     }
@@ -836,6 +839,66 @@ proptest! {
             prop_assert_eq!(&shared, &own);
         }
     }
+}
+
+/// A buffer that was never fired records NaN for its inputs and tolerance: a NaN input at a
+/// NaN tolerance must not take its zeros for the degrees (NaN must come out).
+#[test]
+fn a_buffer_never_fired_is_never_shared() {
+    let partition = |n| Partition::gaussian_equidistant(-1.0, 1.0, n, 0.1).unwrap();
+    let single = RuleBase::new(
+        1,
+        vec![Antecedent {
+            input: 0,
+            partition: partition(4),
+        }],
+        Consequent::Singleton,
+        1,
+    )
+    .unwrap();
+    let never_fired = single.new_firing();
+    let mut firing = single.new_firing();
+    single.fire_sharing(
+        &[f64::NAN],
+        f64::NAN,
+        &mut firing,
+        Some((0, &single, &never_fired)),
+    );
+    assert!(
+        firing.weights().iter().all(|w| w.is_nan()),
+        "{:?}",
+        firing.weights()
+    );
+
+    let pair = RuleBase::new(
+        2,
+        vec![
+            Antecedent {
+                input: 0,
+                partition: partition(3),
+            },
+            Antecedent {
+                input: 1,
+                partition: partition(4),
+            },
+        ],
+        Consequent::Singleton,
+        1,
+    )
+    .unwrap();
+    let never_fired = pair.new_pair_firing().unwrap();
+    let mut firing = pair.new_pair_firing().unwrap();
+    pair.fire_pair_sharing(
+        &[0.2, f64::NAN],
+        f64::NAN,
+        &mut firing,
+        Some((1, &pair, &never_fired)),
+    );
+    assert!(
+        firing.degrees(1).iter().all(|w| w.is_nan()),
+        "{:?}",
+        firing.degrees(1)
+    );
 }
 
 #[test]

@@ -7,7 +7,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::pair_wide::{self, Features};
-use crate::td::FeatureTransition;
+use crate::td::{FeatureTransition, Wide};
 use crate::{
     Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
     TdLambda, ValueGradient, paper_reward,
@@ -71,9 +71,9 @@ struct Buffers {
     next_gradients: Vec<[f64; 2]>,
     centers: Vec<f64>,
     reference: Partition,
-    /// Whether this CPU runs the 256-bit code paths (AVX2); they give the same bits as the
-    /// baseline ones.
-    wide: bool,
+    /// `Some` where this CPU runs the 256-bit code paths (AVX2); they give the same bits as
+    /// the baseline ones.
+    wide: Option<Wide>,
 }
 
 /// The model-learning actor-critic compensator of Algorithm 1, for a plant with state
@@ -283,8 +283,8 @@ impl Learner {
         applied_compensation: f64,
     ) -> Result<f64, LearnerError> {
         #[cfg(target_arch = "x86_64")]
-        if self.buffers.wide {
-            // SAFETY: `wide` is set only where `wide_vectors` detected AVX2 on this CPU.
+        if self.buffers.wide.is_some() {
+            // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
             return unsafe { self.step_avx2(next_state, reference, applied_compensation) };
         }
         self.step_impl(next_state, reference, applied_compensation)
@@ -801,7 +801,7 @@ mod tests {
     fn wide_and_baseline_steps_give_the_same_learner() {
         let run = |wide: bool| {
             let mut learner = Learner::new(LearnerConfig::paper(), 11).unwrap();
-            learner.buffers.wide = wide && crate::td::wide_vectors();
+            learner.buffers.wide = crate::td::wide_vectors().filter(|_| wide);
             for trial in 0..4 {
                 let reference = [0.4 + 0.6 * trial as f64, 0.0];
                 let mut state = [std::f64::consts::PI, 0.0];

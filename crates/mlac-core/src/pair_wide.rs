@@ -11,27 +11,32 @@
 //!
 //! [`Features`] forms a critic's features `∂W/∂θ = μ_a (ν_b r_k)` from a firing buffer without
 //! features, with the products `fuzzy-sets` takes (so the same numbers), four at a time.
+//!
+//! "The same bits" holds for results that are not NaN: with an infinite input the two paths
+//! can give NaNs of different sign bits (Rust does not fix the bits of a NaN).
 
 use std::ops::Range;
 
 use fuzzy_sets::{Consequent, PairFiring, RuleBase};
 
+use crate::td::Wide;
+
 /// The regressor lengths the wide kernel takes (a window of 4 holds one rule's parameters).
 const LANES: usize = 4;
 
-/// `y` and `∂y/∂x` into `jac`, as [`RuleBase::pair_output_and_jacobian`] (bit for bit), with
-/// 256-bit vectors when `wide` (which the caller has detected, see `td::wide_vectors`).
+/// `y` and `∂y/∂x` into `jac`, as [`RuleBase::pair_output_and_jacobian`] (bit for bit for a
+/// result that is not NaN), with 256-bit vectors when `wide` is `Some`.
 #[inline(always)]
 #[allow(unsafe_code)]
 pub(crate) fn output_and_jacobian(
     critic: &RuleBase,
     firing: &PairFiring,
     jac: &mut [f64],
-    wide: bool,
+    wide: Option<Wide>,
 ) -> f64 {
     #[cfg(target_arch = "x86_64")]
-    if wide && fits(critic, firing, jac) {
-        // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+    if wide.is_some() && fits(critic, firing, jac) {
+        // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
         let sums = unsafe {
             match critic.regressor_len() {
                 1 => Some(sums_avx2::<1>(critic, firing)),
@@ -65,7 +70,7 @@ fn fits(critic: &RuleBase, firing: &PairFiring, jac: &[f64]) -> bool {
         && firing.regressor().len() == critic.regressor_len()
 }
 
-/// The sums of `fuzzy-sets`' `pair_sums::<P>` with [`Parts::Full`], `S_a` and `T_a` in 256-bit
+/// The sums of `fuzzy-sets`' `pair_sums::<P>` for the full Jacobian, `S_a` and `T_a` in 256-bit
 /// lanes.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -99,7 +104,9 @@ fn sums_avx2<const P: usize>(critic: &RuleBase, firing: &PairFiring) -> Sums {
         } else {
             (params.len() - start).saturating_sub(LANES - P) / P
         };
-        let base = row.as_ptr();
+        // The last windows of a row read past `row` into the rest of `params`, so their
+        // pointer is derived from `params`.
+        let base = params[start..].as_ptr();
         let (mut s4, mut t4) = (_mm256_setzero_pd(), _mm256_setzero_pd());
         for (i, (&n, &dn)) in nu[..windows].iter().zip(&d_nu[..windows]).enumerate() {
             // SAFETY: `i < windows`, so `start + i P + 4 ≤ params.len()` (`windows` counts the
@@ -182,10 +189,10 @@ impl Features {
     }
 
     /// Forms the features of `firing` (of the critic these were made for), with 256-bit
-    /// vectors when `wide`.
+    /// vectors when `wide` is `Some`.
     #[inline(always)]
     #[allow(unsafe_code)]
-    pub(crate) fn form(&mut self, firing: &PairFiring, wide: bool) {
+    pub(crate) fn form(&mut self, firing: &PairFiring, wide: Option<Wide>) {
         let (mu, nu, regressor) = (firing.degrees(0), firing.degrees(1), firing.regressor());
         let width = nu.len() * regressor.len();
         assert!(
@@ -196,8 +203,8 @@ impl Features {
         let touched = self.rows.start.min(rows.start)..self.rows.end.max(rows.end);
         self.rows = rows.clone();
         #[cfg(target_arch = "x86_64")]
-        if wide && regressor.len() <= LANES {
-            // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+        if wide.is_some() && regressor.len() <= LANES {
+            // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
             unsafe { self.form_avx2(mu, nu, regressor, rows, touched) };
             return;
         }
@@ -370,7 +377,7 @@ mod tests {
                         critic.fire_pair(&x, tolerance, &mut firing);
                         let mut portable = [0.0; 2];
                         let value = critic.pair_output_and_jacobian(&firing, &mut portable);
-                        for wide in [false, wide_vectors()] {
+                        for wide in [None, wide_vectors()] {
                             let mut jac = [f64::NAN; 2];
                             let kernel = output_and_jacobian(&critic, &firing, &mut jac, wide);
                             let case =
@@ -401,7 +408,7 @@ mod tests {
             for tolerance in [0.0, 1e-10, 1e-3] {
                 let mut lean = critic.new_pair_firing_without_features().expect("pair");
                 let mut full = critic.new_pair_firing().expect("pair");
-                let mut formed = [false, wide_vectors()].map(|wide| (wide, Features::new(&critic)));
+                let mut formed = [None, wide_vectors()].map(|wide| (wide, Features::new(&critic)));
                 for x in &walk {
                     critic.fire_pair(x, tolerance, &mut lean);
                     critic.fire_pair(x, tolerance, &mut full);
@@ -410,7 +417,7 @@ mod tests {
                     for (wide, features) in &mut formed {
                         features.form(&lean, *wide);
                         let case =
-                            format!("P {}, tol {tolerance}, x {x:?}, wide {wide}", slopes + 1);
+                            format!("P {}, tol {tolerance}, x {x:?}, wide {wide:?}", slopes + 1);
                         assert_eq!(bits(features.values()), bits(full.features()), "{case}");
                         assert_eq!(
                             dot(critic.params(), features.values()).to_bits(),

@@ -101,14 +101,13 @@ impl TdLambda {
         self.update_pair_with(critic, trace, transition, wide_vectors())
     }
 
-    /// [`TdLambda::update_pair`] with the vector width decided by the caller (`wide` only where
-    /// [`wide_vectors`] holds).
+    /// [`TdLambda::update_pair`] with the vector width decided by the caller.
     pub(crate) fn update_pair_with(
         &self,
         critic: &mut RuleBase,
         trace: &mut [f64],
         transition: PairTransition<'_>,
-        wide: bool,
+        wide: Option<Wide>,
     ) -> PairUpdate {
         let PairTransition {
             now,
@@ -135,7 +134,7 @@ impl TdLambda {
         critic: &mut RuleBase,
         trace: &mut [f64],
         transition: FeatureTransition<'_>,
-        wide: bool,
+        wide: Option<Wide>,
     ) -> PairUpdate {
         let n = critic.n_params();
         assert_eq!(trace.len(), n, "trace length");
@@ -167,17 +166,22 @@ pub(crate) struct FeatureTransition<'a> {
     pub(crate) reward: f64,
 }
 
-/// Whether the dense pass may use 256-bit vectors (AVX2, detected at run time and cached by
-/// std). The element-wise arithmetic and the order of every sum are fixed by the source, and
-/// no multiply-add is fused, so both paths give the same bits.
-pub(crate) fn wide_vectors() -> bool {
+/// Proof that this CPU runs the 256-bit code paths (AVX2): only [`wide_vectors`] makes one,
+/// after detecting the feature, so a function handed `Some(Wide)` may call code compiled for
+/// AVX2. The element-wise arithmetic and the order of every sum are fixed by the source, and
+/// no multiply-add is fused, so the wide and the baseline paths give the same bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Wide(());
+
+/// `Some` where this CPU has AVX2 (detected at run time and cached by std).
+pub(crate) fn wide_vectors() -> Option<Wide> {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2").then_some(Wide(()))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        false
+        None
     }
 }
 
@@ -195,14 +199,13 @@ struct DensePass<'a> {
 }
 
 impl DensePass<'_> {
-    /// The pass, with 256-bit vectors when `wide` (which the caller has detected). The
-    /// workspace's one use of `unsafe`: calling a function compiled for a CPU feature, and its
-    /// unaligned vector stores.
+    /// The pass, with 256-bit vectors when `wide` is `Some`. `unsafe`: calling a function
+    /// compiled for a CPU feature, and its unaligned vector stores.
     #[allow(unsafe_code)]
-    fn run_dispatched(&self, params: &mut [f64], trace: &mut [f64], wide: bool) -> f64 {
+    fn run_dispatched(&self, params: &mut [f64], trace: &mut [f64], wide: Option<Wide>) -> f64 {
         #[cfg(target_arch = "x86_64")]
-        if wide {
-            // SAFETY: `wide` comes from `wide_vectors`, which detected AVX2 on this CPU.
+        if wide.is_some() {
+            // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
             return unsafe {
                 if self.literal {
                     self.run_avx2::<true>(params, trace)
@@ -479,7 +482,7 @@ mod tests {
         for n in [297, 33, 5, 3, 0] {
             for literal in [false, true] {
                 let mut results = Vec::new();
-                for wide in [false, wide_vectors()] {
+                for wide in [None, wide_vectors()] {
                     let mut params: Vec<f64> = (0..n).map(|k| (0.61 * k as f64).cos()).collect();
                     let mut trace: Vec<f64> = (0..n).map(|k| (k % 7) as f64 * 0.1).collect();
                     let mut values = Vec::new();

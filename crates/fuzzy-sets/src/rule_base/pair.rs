@@ -184,8 +184,8 @@ impl RuleBase {
             let z = x[antecedent.input];
             let reusable = shared.filter(|&(shared_e, source, from)| {
                 shared_e == e
-                    && from.inputs[e].to_bits() == z.to_bits()
-                    && from.tolerance.to_bits() == tolerance.to_bits()
+                    && super::same_bits(Some(from.inputs[e]), z)
+                    && super::same_bits(Some(from.tolerance), tolerance)
                     && from.degrees[e].len() == firing.degrees[e].len()
                     && source
                         .antecedents
