@@ -241,13 +241,14 @@ impl Features {
         rows: Range<usize>,
         touched: Range<usize>,
     ) {
-        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd};
+        use std::arch::x86_64::{
+            _mm256_loadu_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        };
         let p = regressor.len();
         let width = nu.len() * p;
-        let mut r = [0.0; LANES];
-        r[..p].copy_from_slice(regressor);
-        // SAFETY: `r` has 4 entries.
-        let r = unsafe { _mm256_loadu_pd(r.as_ptr()) };
+        // `[r; 1]` padded with zeros to 4 lanes.
+        let entry = |k: usize| regressor.get(k).copied().unwrap_or(0.0);
+        let r = _mm256_set_pd(entry(3), entry(2), entry(1), entry(0));
         let out = self.row_features.as_mut_ptr();
         for (b, &n) in nu.iter().enumerate() {
             // SAFETY: `b P + 4 ≤ width + LANES = row_features.len()` (checked by `form`).
