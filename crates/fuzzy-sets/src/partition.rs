@@ -240,7 +240,23 @@ impl Partition {
         } else if let Some(uniform) = &self.uniform {
             let all = 0..degrees.len();
             self.normalized_uniform(uniform, z, cutoff(tolerance), degrees, derivatives, all);
-        } else if self.all_gaussian {
+        } else {
+            self.normalized_other(z, tolerance, degrees, derivatives);
+        }
+    }
+
+    /// [`Partition::normalized_degrees_pruned`] for partitions that are not equidistant
+    /// Gaussians of one width, out of line: the hot callers' partitions are.
+    #[cold]
+    #[inline(never)]
+    fn normalized_other(
+        &self,
+        z: f64,
+        tolerance: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) {
+        if self.all_gaussian {
             // At most 0, the shifted log-degree of the largest term, which is always kept.
             let log_cutoff = if tolerance > 0.0 {
                 tolerance.ln().min(0.0)
@@ -306,11 +322,23 @@ impl Partition {
                     all
                 }
             }
-            _ => {
-                self.normalized_degrees_pruned(z, tolerance, degrees, derivatives);
-                kept_span(degrees, tolerance)
-            }
+            _ => self.normalized_span_other(z, tolerance, degrees, derivatives),
         }
+    }
+
+    /// [`Partition::normalized_degrees_span`] writing every entry, out of line: for
+    /// partitions that are not equidistant Gaussians, and non-finite inputs.
+    #[cold]
+    #[inline(never)]
+    fn normalized_span_other(
+        &self,
+        z: f64,
+        tolerance: f64,
+        degrees: &mut [f64],
+        derivatives: &mut [f64],
+    ) -> Range<usize> {
+        self.normalized_degrees_pruned(z, tolerance, degrees, derivatives);
+        kept_span(degrees, tolerance)
     }
 
     /// Softmax of the log-degrees `l_a = -(z - c_a)² / (2 s2_a)`;
