@@ -587,7 +587,7 @@ impl Learner {
         {
             features.form(firing, buffers.wide);
             // `RuleBase::pair_output`'s sum, which the TD(λ) pass also takes.
-            *value = pair_wide::dot(critic.params(), features.values());
+            *value = critic.pair_output_from_features(features.values());
         }
     }
 

@@ -283,24 +283,6 @@ impl Features {
     }
 }
 
-/// `⟨a, b⟩` in the order of [`RuleBase::pair_output`] and of the TD(λ) pass: four partial
-/// sums over the blocks of 4, `(s_0 + s_1) + (s_2 + s_3)`, plus the remainder in order from 0.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (blocks_a, blocks_b) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
-    let mut tail = 0.0;
-    for (x, y) in blocks_a.remainder().iter().zip(blocks_b.remainder()) {
-        tail += x * y;
-    }
-    let mut partial = [0.0; 4];
-    for (x, y) in blocks_a.zip(blocks_b) {
-        for k in 0..4 {
-            partial[k] += x[k] * y[k];
-        }
-    }
-    (partial[0] + partial[1]) + (partial[2] + partial[3]) + tail
-}
-
 /// A slice of length `N` as an array reference (the callers slice exactly `N` entries).
 #[inline(always)]
 fn fixed<const N: usize>(slice: &[f64]) -> &[f64; N] {
@@ -421,7 +403,9 @@ mod tests {
                             format!("P {}, tol {tolerance}, x {x:?}, wide {wide:?}", slopes + 1);
                         assert_eq!(bits(features.values()), bits(full.features()), "{case}");
                         assert_eq!(
-                            dot(critic.params(), features.values()).to_bits(),
+                            critic
+                                .pair_output_from_features(features.values())
+                                .to_bits(),
                             critic.pair_output(&full).to_bits(),
                             "{case}"
                         );

@@ -98,17 +98,6 @@ impl TdLambda {
         trace: &mut [f64],
         transition: PairTransition<'_>,
     ) -> PairUpdate {
-        self.update_pair_with(critic, trace, transition, wide_vectors())
-    }
-
-    /// [`TdLambda::update_pair`] with the vector width decided by the caller.
-    pub(crate) fn update_pair_with(
-        &self,
-        critic: &mut RuleBase,
-        trace: &mut [f64],
-        transition: PairTransition<'_>,
-        wide: Option<Wide>,
-    ) -> PairUpdate {
         let PairTransition {
             now,
             value_now,
@@ -123,7 +112,7 @@ impl TdLambda {
             value_next,
             reward,
         };
-        self.update_dense(critic, trace, features, wide)
+        self.update_dense(critic, trace, features, wide_vectors())
     }
 
     /// The pass of [`TdLambda::update_pair`] from the features of `x_k` and `x_{k+1}` (each of

@@ -261,6 +261,15 @@ impl RuleBase {
         dot(&self.params, &firing.features)
     }
 
+    /// [`RuleBase::pair_output`] from features the caller formed itself (the features
+    /// `μ_a ν_b r_k` at `θ[(a N_2 + b) P + k]`, length [`RuleBase::n_features`]), summed in the
+    /// same order, so features equal to a firing's give its bits.
+    #[inline]
+    pub fn pair_output_from_features(&self, features: &[f64]) -> f64 {
+        assert_eq!(features.len(), self.n_features(), "feature length");
+        dot(&self.params, features)
+    }
+
     /// The output and the exact Jacobian `∂y/∂x` (length `n_inputs`), as
     /// [`RuleBase::output_and_jacobian`].
     #[inline(always)]
