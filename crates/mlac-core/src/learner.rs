@@ -1,5 +1,7 @@
 //! The learner of Algorithm 1: actor, process model and hierarchical critic, updated on-line.
 
+use std::ops::Range;
+
 use fuzzy_sets::{Antecedent, Consequent, Firing, PairFiring, Partition, Regressor, RuleBase};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -7,7 +9,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::pair_wide::{self, Features};
-use crate::td::{FeatureTransition, Wide};
+use crate::td::{FactoredTransition, Wide};
 use crate::{
     Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
     TdLambda, ValueGradient, paper_reward,
@@ -69,6 +71,9 @@ struct Buffers {
     /// `W_j(x_k)` with the current parameters (kept up to date by the TD updates).
     now_values: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
+    /// Per critic, the rows outside which its trace is `+0.0`: the hull of the rows of the
+    /// features since the traces were last cleared. The TD(λ) pass skips the others.
+    live_rows: Vec<Range<usize>>,
     centers: Vec<f64>,
     reference: Partition,
     /// `Some` where this CPU runs the 256-bit code paths (AVX2); they give the same bits as
@@ -183,6 +188,11 @@ impl Learner {
             next_values: vec![0.0; state.critics.len()],
             now_values: vec![0.0; state.critics.len()],
             next_gradients: vec![[0.0; 2]; state.critics.len()],
+            live_rows: state
+                .traces
+                .chunks_exact(critic.n_features())
+                .map(|trace| nonzero_rows(trace, config.critic.phi.n_terms))
+                .collect(),
             centers,
             reference,
             wide: crate::td::wide_vectors(),
@@ -243,6 +253,7 @@ impl Learner {
         check_input("reference", reference)?;
         if self.state.config.reset_traces_each_trial {
             self.state.traces.fill(0.0);
+            self.buffers.live_rows.fill(0..0);
         }
         self.fire_at_current(state);
         let actor_output = self.bounded_actor_output(&self.buffers.actor_now);
@@ -408,14 +419,18 @@ impl Learner {
                 self.buffers.centers[j],
             ));
             let trace = &mut self.state.traces[j * n_features..][..n_features];
-            let transition = FeatureTransition {
-                now: self.buffers.features_now[j].values(),
+            let now = &self.buffers.features_now[j];
+            let live_rows = &mut self.buffers.live_rows[j];
+            *live_rows = hull(live_rows.clone(), now.rows());
+            let transition = FactoredTransition {
+                now,
                 value_now: self.buffers.now_values[j],
-                next: self.buffers.features_next[j].values(),
+                next: &self.buffers.features_next[j],
                 value_next: self.buffers.next_values[j],
                 reward,
+                live_rows: live_rows.clone(),
             };
-            let update = td.update_dense(critic, trace, transition, self.buffers.wide);
+            let update = td.update_factored(critic, trace, transition, self.buffers.wide);
             self.buffers.now_values[j] = update.value_next;
             if !(update.delta.is_finite() && update.value_next.is_finite()) {
                 return Err(LearnerError::NonFinite {
@@ -587,7 +602,7 @@ impl Learner {
         {
             features.form(firing, buffers.wide);
             // `RuleBase::pair_output`'s sum, which the TD(λ) pass also takes.
-            *value = critic.pair_output_from_features(features.values());
+            *value = features.dot(critic.params(), buffers.wide);
         }
     }
 
@@ -647,6 +662,28 @@ fn fire_critics(
             firing,
             Some((VELOCITY_ANTECEDENT, &critics[0], first)),
         );
+    }
+}
+
+/// The smallest range holding both `a` and `b` (an empty range adds nothing).
+pub(crate) fn hull(a: Range<usize>, b: Range<usize>) -> Range<usize> {
+    match (a.is_empty(), b.is_empty()) {
+        (true, _) => b,
+        (_, true) => a,
+        _ => a.start.min(b.start)..a.end.max(b.end),
+    }
+}
+
+/// The smallest range of the `n_rows` equal rows of `values` outside which every value is
+/// `+0.0`.
+fn nonzero_rows(values: &[f64], n_rows: usize) -> Range<usize> {
+    let width = values.len() / n_rows;
+    let live = |row: &[f64]| row.iter().any(|v| v.to_bits() != 0);
+    let first = values.chunks_exact(width).position(live);
+    let last = values.chunks_exact(width).rposition(live);
+    match (first, last) {
+        (Some(first), Some(last)) => first..last + 1,
+        _ => 0..0,
     }
 }
 

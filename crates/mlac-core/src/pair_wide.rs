@@ -159,16 +159,25 @@ fn scatter(critic: &RuleBase, d_antecedent: [f64; 2], d_regressor: &[f64], jac: 
     }
 }
 
-/// The features `∂W/∂θ` of one critic at one state: `μ_a · (ν_b r_k)` at `(a N_2 + b) P + k`,
-/// zero outside the kept rows, as [`PairFiring::features`] holds them (the same products, so
-/// the same bits; a test checks it).
+/// Zero entries on each side of the row features in [`Features`], so that a window of 4 that
+/// starts up to 3 entries before a row or ends up to 3 after it reads zeros there.
+const PAD: usize = LANES;
+
+/// The features `∂W/∂θ` of one critic at one state, `μ_a · (ν_b r_k)` at `(a N_2 + b) P + k`,
+/// kept in factored form: the first variable's degrees `μ_a` and kept span (the rows), and the
+/// row features `ν_b r_k` (one row's worth, `N_2 P` entries). They are formed with the
+/// products `fuzzy-sets` takes for [`PairFiring::features`], and every reader multiplies
+/// `μ_a` by the row feature itself, so each feature is the same number as the full vector's
+/// (a test checks it); nothing of length `N_1 N_2 P` is written.
 #[derive(Debug, Clone)]
 pub(crate) struct Features {
-    values: Vec<f64>,
-    /// The rows that may hold non-zero values (the first variable's kept span when formed).
+    /// The rows that may hold non-zero features (the first variable's kept span when formed;
+    /// none before).
     rows: Range<usize>,
-    /// `ν_b r_k` at `b P + k`, and `LANES` entries of room for windows of 4 past the last.
-    row_features: Vec<f64>,
+    /// `μ_a`, one per row (read inside `rows` only).
+    mu: Vec<f64>,
+    /// `PAD` zeros, `ν_b r_k` at `PAD + b P + k`, `PAD` zeros.
+    padded: Vec<f64>,
 }
 
 impl Features {
@@ -176,16 +185,45 @@ impl Features {
     pub(crate) fn new(critic: &RuleBase) -> Self {
         let n_rows = critic.antecedents()[0].partition.n_terms();
         Self {
-            values: vec![0.0; critic.n_features()],
-            rows: 0..n_rows,
-            row_features: vec![0.0; critic.n_features() / n_rows + LANES],
+            rows: 0..0,
+            mu: vec![0.0; n_rows],
+            padded: vec![0.0; critic.n_features() / n_rows + 2 * PAD],
         }
     }
 
-    /// The features, length `critic.n_features()`.
+    /// The number of features in a row, `N_2 P`.
     #[inline(always)]
-    pub(crate) fn values(&self) -> &[f64] {
-        &self.values
+    pub(crate) fn width(&self) -> usize {
+        self.padded.len() - 2 * PAD
+    }
+
+    /// The rows outside which every feature is zero.
+    #[inline(always)]
+    pub(crate) fn rows(&self) -> Range<usize> {
+        self.rows.clone()
+    }
+
+    /// The factor `μ_a` of row `a` if its features may be non-zero (a kept row with `μ_a ≠ 0`).
+    #[inline(always)]
+    pub(crate) fn row_factor(&self, a: usize) -> Option<f64> {
+        let mu = self.mu[a];
+        (self.rows.contains(&a) && mu != 0.0).then_some(mu)
+    }
+
+    /// The row features `ν_b r_k`, `width()` entries.
+    #[inline(always)]
+    pub(crate) fn row_features(&self) -> &[f64] {
+        &self.padded[PAD..self.padded.len() - PAD]
+    }
+
+    /// Feature `i`, `μ_a · row_features[c]` at `i = a · width + c` (0 outside the rows that
+    /// may be non-zero), as [`PairFiring::features`] holds it.
+    #[cfg(test)]
+    pub(crate) fn value(&self, i: usize) -> f64 {
+        let width = self.width();
+        let (a, c) = (i / width, i % width);
+        self.row_factor(a)
+            .map_or(0.0, |mu| mu * self.row_features()[c])
     }
 
     /// Forms the features of `firing` (of the critic these were made for), with 256-bit
@@ -196,90 +234,152 @@ impl Features {
         let (mu, nu, regressor) = (firing.degrees(0), firing.degrees(1), firing.regressor());
         let width = nu.len() * regressor.len();
         assert!(
-            self.values.len() == mu.len() * width && self.row_features.len() == width + LANES,
+            self.mu.len() == mu.len() && self.width() == width,
             "features of another critic"
         );
-        let rows = firing.span(0);
-        let touched = self.rows.start.min(rows.start)..self.rows.end.max(rows.end);
-        self.rows = rows.clone();
+        self.rows = firing.span(0);
+        self.mu.copy_from_slice(mu);
         #[cfg(target_arch = "x86_64")]
         if wide.is_some() && regressor.len() <= LANES {
             // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
-            unsafe { self.form_avx2(mu, nu, regressor, rows, touched) };
+            unsafe { self.form_avx2(nu, regressor) };
             return;
         }
         let _ = wide;
         let p = regressor.len();
-        for (block, &n) in self.row_features[..width].chunks_exact_mut(p).zip(nu) {
+        let row_features = &mut self.padded[PAD..PAD + width];
+        for (block, &n) in row_features.chunks_exact_mut(p).zip(nu) {
             for (f, &r) in block.iter_mut().zip(regressor) {
                 *f = n * r;
             }
         }
-        let row_features = &self.row_features[..width];
-        for a in touched {
-            let row = &mut self.values[a * width..(a + 1) * width];
-            if rows.contains(&a) && mu[a] != 0.0 {
-                for (f, &g) in row.iter_mut().zip(row_features) {
-                    *f = mu[a] * g;
-                }
-            } else {
-                row.fill(0.0);
-            }
-        }
     }
 
-    /// [`Features::form`] with 256-bit vectors: each `ν_b [r; 1]` as one window of 4 (the
-    /// next window overwrites the lanes past `P`), each row four features at a time.
+    /// The row features of [`Features::form`] with 256-bit vectors: each `ν_b [r; 1]` as one
+    /// window of 4 (the next window overwrites the lanes past `P`; the last one's are cleared
+    /// again, since they lie in the padding).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[allow(unsafe_code)]
-    fn form_avx2(
-        &mut self,
-        mu: &[f64],
-        nu: &[f64],
-        regressor: &[f64],
-        rows: Range<usize>,
-        touched: Range<usize>,
-    ) {
-        use std::arch::x86_64::{
-            _mm256_loadu_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd,
-        };
+    fn form_avx2(&mut self, nu: &[f64], regressor: &[f64]) {
+        use std::arch::x86_64::{_mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd, _mm256_storeu_pd};
         let p = regressor.len();
         let width = nu.len() * p;
+        assert!(
+            p <= LANES && self.padded.len() == width + 2 * PAD,
+            "row features"
+        );
         // `[r; 1]` padded with zeros to 4 lanes.
         let entry = |k: usize| regressor.get(k).copied().unwrap_or(0.0);
         let r = _mm256_set_pd(entry(3), entry(2), entry(1), entry(0));
-        let out = self.row_features.as_mut_ptr();
+        let out = self.padded[PAD..].as_mut_ptr();
         for (b, &n) in nu.iter().enumerate() {
-            // SAFETY: `b P + 4 ≤ width + LANES = row_features.len()` (checked by `form`).
+            // SAFETY: `b P + 4 ≤ width + PAD`, inside `padded[PAD..]` (asserted).
             unsafe { _mm256_storeu_pd(out.add(b * p), _mm256_mul_pd(_mm256_set1_pd(n), r)) };
         }
-        let row_features = &self.row_features[..width];
-        let blocks = width / LANES;
-        let touched_rows = self.values[touched.start * width..touched.end * width]
-            .chunks_exact_mut(width)
-            .zip(&mu[touched.clone()]);
-        for (a, (row, &mu)) in touched.zip(touched_rows) {
-            if rows.contains(&a) && mu != 0.0 {
-                let m = _mm256_set1_pd(mu);
-                let (source, target) = (row_features.as_ptr(), row.as_mut_ptr());
-                for i in 0..blocks {
-                    // SAFETY: `4 i + 4 ≤ width`, the length of both `row_features` and `row`.
-                    unsafe {
-                        let g = _mm256_loadu_pd(source.add(LANES * i));
-                        _mm256_storeu_pd(target.add(LANES * i), _mm256_mul_pd(m, g));
-                    }
+        self.padded[PAD + width..].fill(0.0);
+    }
+
+    /// `W = Σ_i θ_i f_i` in the order of [`RuleBase::pair_output_from_features`] (so its bits):
+    /// four partial sums, lane `i mod 4` of the blocks of 4 from the start, combined as
+    /// `(s_0 + s_1) + (s_2 + s_3)`, plus the entries past the last whole block in order. Only
+    /// the blocks that touch a row with non-zero features are read; each such row adds its own
+    /// features (the window's entries outside the row read the padding's zeros), so every
+    /// lane adds its non-zero products in the order of `i`, and adding a zero to a partial sum
+    /// that started at `+0.0` leaves it as it is. With 256-bit vectors when `wide` is `Some`.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub(crate) fn dot(&self, theta: &[f64], wide: Option<Wide>) -> f64 {
+        let width = self.width();
+        assert_eq!(
+            theta.len(),
+            self.mu.len() * width,
+            "parameters of another critic"
+        );
+        let done = theta.len() - theta.len() % LANES;
+        #[cfg(target_arch = "x86_64")]
+        if wide.is_some() {
+            // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
+            let lanes = unsafe { self.partial_sums_avx2(theta, done) };
+            return (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + self.tail_dot(theta, done);
+        }
+        let _ = wide;
+        let mut partial = [0.0; LANES];
+        for a in self.rows() {
+            let Some(mu) = self.row_factor(a) else {
+                continue;
+            };
+            let (start, blocks) = self.row_blocks(a, done);
+            for i in blocks.map(|b| LANES * b) {
+                let window = &self.padded[PAD + i - start..][..LANES];
+                for (k, s) in partial.iter_mut().enumerate() {
+                    *s += theta[i + k] * (mu * window[k]);
                 }
-                for (f, &g) in row[blocks * LANES..]
-                    .iter_mut()
-                    .zip(&row_features[blocks * LANES..])
-                {
-                    *f = mu * g;
-                }
-            } else {
-                row.fill(0.0);
             }
         }
+        (partial[0] + partial[1]) + (partial[2] + partial[3]) + self.tail_dot(theta, done)
+    }
+
+    /// The partial sums of [`Features::dot`] in one 256-bit register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    fn partial_sums_avx2(&self, theta: &[f64], done: usize) -> [f64; LANES] {
+        use std::arch::x86_64::{
+            _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd,
+        };
+        assert!(done <= theta.len(), "parameters of another critic");
+        let mut partial = _mm256_setzero_pd();
+        for a in self.rows() {
+            let Some(mu) = self.row_factor(a) else {
+                continue;
+            };
+            let mu = _mm256_set1_pd(mu);
+            let (start, blocks) = self.row_blocks(a, done);
+            // The window of block `i` starts at `PAD + i - start` in `padded`.
+            let windows = self.padded[PAD..].as_ptr().wrapping_sub(start);
+            for i in blocks.map(|b| LANES * b) {
+                // SAFETY: `i + 4 ≤ done ≤ theta.len()`, and the window lies inside `padded`
+                // (`row_blocks`): `windows + i` is `padded + PAD + i - start`.
+                unsafe {
+                    let g = _mm256_mul_pd(mu, _mm256_loadu_pd(windows.wrapping_add(i)));
+                    let t = _mm256_loadu_pd(theta.as_ptr().add(i));
+                    partial = _mm256_add_pd(partial, _mm256_mul_pd(t, g));
+                }
+            }
+        }
+        let mut lanes = [0.0; LANES];
+        // SAFETY: `lanes` holds 4 entries.
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), partial) };
+        lanes
+    }
+
+    /// The first feature of row `a`, and the blocks of 4 (by index, block `b` holds features
+    /// `4 b .. 4 b + 4`) within `0..done` that touch the row. The window of row features
+    /// under block `b`, from `PAD + 4 b - start` in `padded`, lies inside `padded`: it starts
+    /// at 1 or later (`4 b > start - 4`) and ends at `PAD + width + 3` at the latest
+    /// (`4 b < start + width`).
+    #[inline(always)]
+    fn row_blocks(&self, a: usize, done: usize) -> (usize, Range<usize>) {
+        let width = self.width();
+        let (start, end) = (a * width, (a + 1) * width);
+        let last = end.next_multiple_of(LANES).min(done) / LANES;
+        (start, start / LANES..last.max(start / LANES))
+    }
+
+    /// `Σ θ_i f_i` over the entries past the last whole block of 4, in order.
+    #[inline(always)]
+    fn tail_dot(&self, theta: &[f64], done: usize) -> f64 {
+        let width = self.width();
+        let mut sum = 0.0;
+        for (i, theta) in theta.iter().enumerate().skip(done) {
+            let a = i / width;
+            if let Some(mu) = self.row_factor(a) {
+                sum += theta * (mu * self.row_features()[i - a * width]);
+            }
+        }
+        sum
     }
 }
 
@@ -292,7 +392,7 @@ fn fixed<const N: usize>(slice: &[f64]) -> &[f64; N] {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use fuzzy_sets::{Antecedent, Partition, Regressor};
 
     use super::*;
@@ -300,7 +400,7 @@ mod tests {
 
     /// A critic over `(z_1, z_2)` with `n_1 × n_2` rules, `P = 1 + slopes` and parameters that
     /// differ everywhere.
-    fn critic(n_1: usize, n_2: usize, slopes: usize) -> RuleBase {
+    pub(crate) fn critic(n_1: usize, n_2: usize, slopes: usize) -> RuleBase {
         let partition = |n, half: f64, width| {
             Partition::gaussian_equidistant(-half, half, n, width).expect("valid partition")
         };
@@ -378,8 +478,8 @@ mod tests {
 
     #[test]
     fn formed_features_are_the_firings_features_over_moving_spans() {
-        // A walk whose kept spans move, shrink and grow (the rows written last time must be
-        // cleared), at every regressor length, pruned and exact.
+        // A walk whose kept spans move, shrink and grow, at every regressor length, pruned and
+        // exact, on grids whose rows are shorter and longer than a window of 4.
         let walk: Vec<[f64; 2]> = (0..40)
             .map(|k| {
                 let t = k as f64;
@@ -387,28 +487,44 @@ mod tests {
             })
             .collect();
         for slopes in 0..4 {
-            let critic = critic(9, 11, slopes);
-            for tolerance in [0.0, 1e-10, 1e-3] {
-                let mut lean = critic.new_pair_firing_without_features().expect("pair");
-                let mut full = critic.new_pair_firing().expect("pair");
-                let mut formed = [None, wide_vectors()].map(|wide| (wide, Features::new(&critic)));
-                for x in &walk {
-                    critic.fire_pair(x, tolerance, &mut lean);
-                    critic.fire_pair(x, tolerance, &mut full);
-                    assert!(lean.features().is_empty() && lean.row_features().is_empty());
-                    let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-                    for (wide, features) in &mut formed {
-                        features.form(&lean, *wide);
-                        let case =
-                            format!("P {}, tol {tolerance}, x {x:?}, wide {wide:?}", slopes + 1);
-                        assert_eq!(bits(features.values()), bits(full.features()), "{case}");
-                        assert_eq!(
-                            critic
-                                .pair_output_from_features(features.values())
-                                .to_bits(),
-                            critic.pair_output(&full).to_bits(),
-                            "{case}"
-                        );
+            for (n_1, n_2) in [(9, 11), (7, 1), (5, 2), (1, 3)] {
+                let critic = critic(n_1, n_2, slopes);
+                for tolerance in [0.0, 1e-10, 1e-3] {
+                    let mut lean = critic.new_pair_firing_without_features().expect("pair");
+                    let mut full = critic.new_pair_firing().expect("pair");
+                    let mut formed =
+                        [None, wide_vectors()].map(|wide| (wide, Features::new(&critic)));
+                    for x in &walk {
+                        critic.fire_pair(x, tolerance, &mut lean);
+                        critic.fire_pair(x, tolerance, &mut full);
+                        assert!(lean.features().is_empty() && lean.row_features().is_empty());
+                        for (wide, features) in &mut formed {
+                            features.form(&lean, *wide);
+                            let case = format!(
+                                "P {}, {n_1}x{n_2}, tol {tolerance}, x {x:?}, wide {wide:?}",
+                                slopes + 1
+                            );
+                            let values: Vec<u64> = (0..critic.n_features())
+                                .map(|i| features.value(i).to_bits())
+                                .collect();
+                            let expected: Vec<u64> =
+                                full.features().iter().map(|f| f.to_bits()).collect();
+                            assert_eq!(values, expected, "{case}");
+                            let rows = features.rows();
+                            let width = features.width();
+                            assert!(
+                                full.features()
+                                    .iter()
+                                    .enumerate()
+                                    .all(|(i, f)| *f == 0.0 || rows.contains(&(i / width))),
+                                "a non-zero feature outside the rows, {case}"
+                            );
+                            assert_eq!(
+                                features.dot(critic.params(), *wide).to_bits(),
+                                critic.pair_output(&full).to_bits(),
+                                "{case}"
+                            );
+                        }
                     }
                 }
             }

@@ -1,6 +1,10 @@
 //! TD(λ) with eligibility traces for one linear-in-parameters critic, eqs. (4)–(6).
 
+use std::ops::Range;
+
 use fuzzy_sets::{Firing, PairFiring, RuleBase};
+
+use crate::pair_wide::Features;
 
 use crate::TraceOrder;
 
@@ -105,54 +109,223 @@ impl TdLambda {
             value_next,
             reward,
         } = transition;
-        let features = FeatureTransition {
-            now: now.features(),
-            value_now,
-            next: next.features(),
-            value_next,
-            reward,
-        };
-        self.update_dense(critic, trace, features, wide_vectors())
-    }
-
-    /// The pass of [`TdLambda::update_pair`] from the features of `x_k` and `x_{k+1}` (each of
-    /// length `critic.n_params()`).
-    #[inline(always)]
-    pub(crate) fn update_dense(
-        &self,
-        critic: &mut RuleBase,
-        trace: &mut [f64],
-        transition: FeatureTransition<'_>,
-        wide: Option<Wide>,
-    ) -> PairUpdate {
         let n = critic.n_params();
         assert_eq!(trace.len(), n, "trace length");
         assert!(
-            transition.now.len() == n && transition.next.len() == n,
+            now.features().len() == n && next.features().len() == n,
             "features of another critic, or a pair firing buffer without features"
         );
-        let delta =
-            transition.reward + self.discount * transition.value_next - transition.value_now;
+        let delta = reward + self.discount * value_next - value_now;
         let pass = DensePass {
             literal: self.order == TraceOrder::Literal,
             decay: self.trace_decay * self.discount,
             step: self.learning_rate * delta,
-            features: transition.now,
-            features_next: transition.next,
+            features: now.features(),
+            features_next: next.features(),
         };
-        let value_next = pass.run_dispatched(critic.params_mut(), trace, wide);
+        let value_next = pass.run_dispatched(critic.params_mut(), trace, wide_vectors());
         PairUpdate { delta, value_next }
     }
 }
 
-/// [`PairTransition`] with the features themselves.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct FeatureTransition<'a> {
-    pub(crate) now: &'a [f64],
+/// One transition of a critic whose features are held in factored form ([`Features`]), for
+/// [`TdLambda::update_factored`].
+#[derive(Debug, Clone)]
+pub(crate) struct FactoredTransition<'a> {
+    pub(crate) now: &'a Features,
     pub(crate) value_now: f64,
-    pub(crate) next: &'a [f64],
+    pub(crate) next: &'a Features,
     pub(crate) value_next: f64,
     pub(crate) reward: f64,
+    /// The rows outside which the trace is `+0.0` and `now`'s features are zero (for a trace
+    /// cleared at a trial's start: the hull of the rows of every state since).
+    pub(crate) live_rows: Range<usize>,
+}
+
+impl TdLambda {
+    /// [`TdLambda::update_pair`] from factored features: the same TD error, parameters, trace
+    /// and `W(x_{k+1})`, bit for bit (a test checks it), from a pass over the live rows of the
+    /// trace only, with the features multiplied out as they are read.
+    #[inline(always)]
+    pub(crate) fn update_factored(
+        &self,
+        critic: &mut RuleBase,
+        trace: &mut [f64],
+        transition: FactoredTransition<'_>,
+        wide: Option<Wide>,
+    ) -> PairUpdate {
+        let n = critic.n_params();
+        let width = transition.now.width();
+        assert!(
+            trace.len() == n
+                && transition.live_rows.end * width <= n
+                && transition.next.width() == width,
+            "trace or features of another critic"
+        );
+        let delta =
+            transition.reward + self.discount * transition.value_next - transition.value_now;
+        let pass = RowPass {
+            literal: self.order == TraceOrder::Literal,
+            decay: self.trace_decay * self.discount,
+            step: self.learning_rate * delta,
+        };
+        pass.run_dispatched(
+            critic.params_mut(),
+            trace,
+            transition.now,
+            transition.live_rows,
+            wide,
+        );
+        let value_next = transition.next.dot(critic.params(), wide);
+        PairUpdate { delta, value_next }
+    }
+}
+
+/// The element update of [`DensePass`] row by row, with the row's features `μ_a f_c` formed as
+/// they are read (`f` the row features), or `+0.0` where the row has none.
+struct RowPass {
+    literal: bool,
+    decay: f64,
+    step: f64,
+}
+
+impl RowPass {
+    /// The rows `live_rows` of `theta` and `z`, with `now`'s features, with 256-bit vectors
+    /// when `wide` is `Some`.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn run_dispatched(
+        &self,
+        theta: &mut [f64],
+        z: &mut [f64],
+        now: &Features,
+        live_rows: Range<usize>,
+        wide: Option<Wide>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if wide.is_some() {
+            // SAFETY: a `Wide` exists only where `wide_vectors` detected AVX2 on this CPU.
+            unsafe {
+                if self.literal {
+                    self.run_avx2::<true>(theta, z, now, live_rows);
+                } else {
+                    self.run_avx2::<false>(theta, z, now, live_rows);
+                }
+            }
+            return;
+        }
+        let _ = wide;
+        let width = now.width();
+        for a in live_rows {
+            let row = a * width..(a + 1) * width;
+            let (theta, z) = (&mut theta[row.clone()], &mut z[row]);
+            match (self.literal, now.row_factor(a)) {
+                (true, Some(mu)) => self.row::<true, true>(theta, z, mu, now.row_features(), 0),
+                (true, None) => self.row::<true, false>(theta, z, 0.0, &[], 0),
+                (false, Some(mu)) => self.row::<false, true>(theta, z, mu, now.row_features(), 0),
+                (false, None) => self.row::<false, false>(theta, z, 0.0, &[], 0),
+            }
+        }
+    }
+
+    /// Entries `from..` of one row, one by one; without features (`FEATURES` false) each
+    /// feature is `+0.0`, still added, as the dense pass adds it.
+    #[inline(always)]
+    fn row<const LITERAL: bool, const FEATURES: bool>(
+        &self,
+        theta: &mut [f64],
+        z: &mut [f64],
+        mu: f64,
+        f: &[f64],
+        from: usize,
+    ) {
+        for c in from..theta.len() {
+            let feature = if FEATURES { mu * f[c] } else { 0.0 };
+            if LITERAL {
+                theta[c] += self.step * z[c];
+                z[c] = self.decay * z[c] + feature;
+            } else {
+                z[c] = self.decay * z[c] + feature;
+                theta[c] += self.step * z[c];
+            }
+        }
+    }
+
+    /// [`RowPass::run_dispatched`] four entries at a time in 256-bit registers (element-wise,
+    /// so the same bits), the last `width mod 4` of each row one by one.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2<const LITERAL: bool>(
+        &self,
+        theta: &mut [f64],
+        z: &mut [f64],
+        now: &Features,
+        live_rows: Range<usize>,
+    ) {
+        let width = now.width();
+        assert!(
+            theta.len() == z.len() && live_rows.end * width <= theta.len(),
+            "trace or features of another critic"
+        );
+        for a in live_rows {
+            let row = a * width..(a + 1) * width;
+            let (theta, z) = (&mut theta[row.clone()], &mut z[row]);
+            match now.row_factor(a) {
+                Some(mu) => self.row_avx2::<LITERAL, true>(theta, z, mu, now.row_features()),
+                None => self.row_avx2::<LITERAL, false>(theta, z, 0.0, &[]),
+            }
+        }
+    }
+
+    /// One row of [`RowPass::run_avx2`].
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    #[allow(unsafe_code)]
+    fn row_avx2<const LITERAL: bool, const FEATURES: bool>(
+        &self,
+        theta: &mut [f64],
+        z: &mut [f64],
+        mu: f64,
+        f: &[f64],
+    ) {
+        use std::arch::x86_64::{
+            _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+            _mm256_storeu_pd,
+        };
+        let n = theta.len();
+        assert!(z.len() == n && (!FEATURES || f.len() == n), "row lengths");
+        let (decay, step, m) = (
+            _mm256_set1_pd(self.decay),
+            _mm256_set1_pd(self.step),
+            _mm256_set1_pd(mu),
+        );
+        let (tp, zp, fp) = (theta.as_mut_ptr(), z.as_mut_ptr(), f.as_ptr());
+        for b in 0..n / 4 {
+            let i = 4 * b;
+            // SAFETY: `i + 4 ≤ n`, the length of `theta`, `z` and (with features) `f`
+            // (asserted); `theta` and `z` are distinct slices.
+            unsafe {
+                let feature = if FEATURES {
+                    _mm256_mul_pd(m, _mm256_loadu_pd(fp.add(i)))
+                } else {
+                    _mm256_setzero_pd()
+                };
+                let (t, zz) = (tp.add(i), zp.add(i));
+                let (t4, z4) = (_mm256_loadu_pd(t), _mm256_loadu_pd(zz));
+                let (t4, z4) = if LITERAL {
+                    let t4 = _mm256_add_pd(t4, _mm256_mul_pd(step, z4));
+                    (t4, _mm256_add_pd(_mm256_mul_pd(decay, z4), feature))
+                } else {
+                    let z4 = _mm256_add_pd(_mm256_mul_pd(decay, z4), feature);
+                    (_mm256_add_pd(t4, _mm256_mul_pd(step, z4)), z4)
+                };
+                _mm256_storeu_pd(t, t4);
+                _mm256_storeu_pd(zz, z4);
+            }
+        }
+        self.row::<LITERAL, FEATURES>(theta, z, mu, f, n - n % 4);
+    }
 }
 
 /// Proof that this CPU runs the 256-bit code paths (AVX2): only [`wide_vectors`] makes one,
@@ -495,6 +668,84 @@ mod tests {
                     results.push((values, bits(&params), bits(&trace)));
                 }
                 assert_eq!(results[0], results[1], "n = {n}, literal {literal}");
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The learner's pass over factored features and the live rows of the trace gives
+        /// [`TdLambda::update_pair`]'s TD errors, values, parameters and traces bit for bit,
+        /// over a walk from a cleared trace whose kept spans move, shrink and grow, on grids
+        /// with rows shorter and longer than a window of 4, with and without 256-bit vectors.
+        #[test]
+        fn the_factored_pass_gives_the_dense_bits(
+            n_1 in 1usize..10,
+            n_2 in 1usize..12,
+            slopes in 0usize..4,
+            tolerance in proptest::sample::select(vec![0.0, 1e-10, 1e-3]),
+            literal: bool,
+            phase in 0.0f64..6.3,
+        ) {
+            let critic = crate::pair_wide::tests::critic(n_1, n_2, slopes);
+            let td = TdLambda {
+                learning_rate: 0.08,
+                discount: 0.97,
+                trace_decay: 0.65,
+                order: if literal { TraceOrder::Literal } else { TraceOrder::Accumulating },
+            };
+            let walk = |k: usize| {
+                let t = k as f64 + phase;
+                [3.4 * (0.37 * t).sin(), 27.0 * (0.23 * t).cos()]
+            };
+            for wide in [None, wide_vectors()] {
+                let (mut dense, mut factored) = (critic.clone(), critic.clone());
+                let (mut trace_d, mut trace_f) =
+                    (vec![0.0; critic.n_params()], vec![0.0; critic.n_params()]);
+                let full = || critic.new_pair_firing().expect("pair");
+                let (mut now_d, mut next_d) = (full(), full());
+                let mut lean = critic.new_pair_firing_without_features().expect("pair");
+                let (mut now_f, mut next_f) = (Features::new(&critic), Features::new(&critic));
+                critic.fire_pair(&walk(0), tolerance, &mut now_d);
+                critic.fire_pair(&walk(0), tolerance, &mut lean);
+                now_f.form(&lean, wide);
+                let mut value_d = dense.pair_output(&now_d);
+                let mut value_f = now_f.dot(factored.params(), wide);
+                proptest::prop_assert_eq!(value_d.to_bits(), value_f.to_bits());
+                let mut live = 0..0;
+                for k in 1..30 {
+                    let x = walk(k);
+                    let reward = -x[0].abs();
+                    dense.fire_pair(&x, tolerance, &mut next_d);
+                    factored.fire_pair(&x, tolerance, &mut lean);
+                    next_f.form(&lean, wide);
+                    let (next_value_d, next_value_f) =
+                        (dense.pair_output(&next_d), next_f.dot(factored.params(), wide));
+                    proptest::prop_assert_eq!(next_value_d.to_bits(), next_value_f.to_bits());
+                    let d = td.update_pair(&mut dense, &mut trace_d, PairTransition {
+                        now: &now_d,
+                        value_now: value_d,
+                        next: &next_d,
+                        value_next: next_value_d,
+                        reward,
+                    });
+                    live = crate::learner::hull(live, now_f.rows());
+                    let f = td.update_factored(&mut factored, &mut trace_f, FactoredTransition {
+                        now: &now_f,
+                        value_now: value_f,
+                        next: &next_f,
+                        value_next: next_value_f,
+                        reward,
+                        live_rows: live.clone(),
+                    }, wide);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    proptest::prop_assert_eq!(d.delta.to_bits(), f.delta.to_bits(), "step {}", k);
+                    proptest::prop_assert_eq!(d.value_next.to_bits(), f.value_next.to_bits());
+                    proptest::prop_assert_eq!(bits(dense.params()), bits(factored.params()));
+                    proptest::prop_assert_eq!(bits(&trace_d), bits(&trace_f));
+                    (value_d, value_f) = (d.value_next, f.value_next);
+                    std::mem::swap(&mut now_d, &mut next_d);
+                    std::mem::swap(&mut now_f, &mut next_f);
+                }
             }
         }
     }
