@@ -7,7 +7,12 @@
 //! valgrind --tool=callgrind target/release/examples/steps 5000 1e-10   # steps, pruning tolerance
 //! ```
 //!
-//! Prints the wall time per step (meaningless under valgrind) and the last compensation.
+//! Prints the wall time per step (meaningless under valgrind) and the last compensation. Built
+//! with the `section-timing` feature, it also prints where the time of a learning step goes:
+//!
+//! ```sh
+//! cargo run --release -p mlac-core --features section-timing --example steps 300000 1e-10
+//! ```
 
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -42,6 +47,8 @@ fn main() -> ExitCode {
         }
     };
     let reference = [1.2, 0.0];
+    #[cfg(feature = "section-timing")]
+    let _ = mlac_core::section_ticks();
     let start = Instant::now();
     let mut state = [std::f64::consts::PI, 0.0];
     let mut compensation = 0.0;
@@ -67,5 +74,26 @@ fn main() -> ExitCode {
     }
     let per_step = start.elapsed().as_secs_f64() * 1e6 / steps.max(1) as f64;
     println!("{per_step:.3} us per step; last compensation {compensation:.6} V");
+    #[cfg(feature = "section-timing")]
+    {
+        let ticks = mlac_core::section_ticks();
+        let total: u64 = ticks.iter().sum();
+        println!(
+            "{:>8} {:>6}  part of a learning step (ticks per step, share)",
+            "ticks", "share"
+        );
+        for (name, t) in mlac_core::SECTION_NAMES.iter().zip(ticks) {
+            let per_step = t as f64 / steps as f64;
+            println!(
+                "{per_step:>8.0} {:>5.1}%  {name}",
+                100.0 * t as f64 / total.max(1) as f64
+            );
+        }
+        println!(
+            "{:>8.0} {:>5.1}%  total",
+            total as f64 / steps as f64,
+            100.0
+        );
+    }
     ExitCode::SUCCESS
 }

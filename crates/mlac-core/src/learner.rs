@@ -9,6 +9,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::pair_wide::{self, Features};
+use crate::sections::{self, Section};
 use crate::td::{FactoredTransition, Wide};
 use crate::{
     Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
@@ -319,6 +320,7 @@ impl Learner {
         reference: &[f64; 2],
         applied_compensation: f64,
     ) -> Result<f64, LearnerError> {
+        sections::start();
         check_input("next state", next_state)?;
         check_input("reference", reference)?;
         if !applied_compensation.is_finite() {
@@ -340,8 +342,12 @@ impl Learner {
         let clipped = (applied_compensation - commanded).abs()
             > CLIP_TOLERANCE * (1.0 + commanded.abs() + applied_compensation.abs());
 
+        sections::mark(Section::Checks);
         // Critics at x_{k+1} with parameters θ_k: values and gradients, ν_j(φ_r), features.
-        self.evaluate_critics_next(next_state, reference);
+        self.fire_critics_next(next_state, reference);
+        sections::mark(Section::FireCritics);
+        self.critic_values_next();
+        sections::mark(Section::CriticValues);
         for (features, firing) in self
             .buffers
             .features_next
@@ -351,6 +357,7 @@ impl Learner {
             features.form(firing, self.buffers.wide);
         }
 
+        sections::mark(Section::Features);
         // Process model at (x_k, u_k), parameters θ_k.
         let model_inputs = [trial.state[ANGLE], trial.state[VELOCITY], model_input];
         let (mut prediction, mut model_jacobian) = ([0.0; 2], [0.0; 6]);
@@ -370,6 +377,7 @@ impl Learner {
         );
         finite("model prediction", prediction[0] + prediction[1], step)?;
 
+        sections::mark(Section::Model);
         // Line 9: actor update, with the critic and the model before their own updates.
         let actor_gain = match config.algorithm {
             Algorithm::Mlac => {
@@ -395,6 +403,7 @@ impl Learner {
             );
         }
 
+        sections::mark(Section::ActorUpdate);
         // Line 11: process model, eq. (9).
         let error = [
             next_state[ANGLE] - prediction[0],
@@ -404,6 +413,7 @@ impl Learner {
             .model
             .update_params(&self.buffers.model, &error, config.model.learning_rate);
 
+        sections::mark(Section::ModelUpdate);
         // Lines 13–17: every individual critic on its own reward.
         let td = TdLambda {
             learning_rate: config.critic.learning_rate,
@@ -444,6 +454,7 @@ impl Learner {
             &mut self.buffers.features_next,
         );
 
+        sections::mark(Section::Critics);
         // Lines 8, 18–19: the next compensation.
         self.state
             .actor
@@ -458,6 +469,7 @@ impl Learner {
             exploration,
         });
         self.state.steps += 1;
+        sections::mark(Section::NextAction);
         Ok(actor_output + exploration)
     }
 
@@ -511,6 +523,13 @@ impl Learner {
     /// gradient (parameters as they are now), and the aggregation weights `ν_j(φ_r)`.
     #[inline(always)]
     fn evaluate_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
+        self.fire_critics_next(state, reference);
+        self.critic_values_next();
+    }
+
+    /// The first half of [`Self::evaluate_critics_next`]: `ν_j(φ_r)` and the firings.
+    #[inline(always)]
+    fn fire_critics_next(&mut self, state: &[f64; 2], reference: &[f64; 2]) {
         let config = &self.state.config;
         let buffers = &mut self.buffers;
         let reference_bits = reference[ANGLE].to_bits();
@@ -531,7 +550,14 @@ impl Learner {
             config.pruning_tolerance,
             &mut buffers.critic_firings,
         );
-        for (j, critic) in critics.iter().enumerate() {
+    }
+
+    /// The second half of [`Self::evaluate_critics_next`]: values and gradients.
+    #[inline(always)]
+    fn critic_values_next(&mut self) {
+        let config = &self.state.config;
+        let buffers = &mut self.buffers;
+        for (j, critic) in self.state.critics.iter().enumerate() {
             let firing = &buffers.critic_firings[j];
             let gradient = &mut buffers.next_gradients[j];
             buffers.next_values[j] = match config.value_gradient {

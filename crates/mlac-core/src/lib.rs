@@ -37,6 +37,7 @@ mod error;
 mod learner;
 mod pair_wide;
 mod reward;
+mod sections;
 mod td;
 
 pub use compensator::Compensator;
@@ -48,4 +49,6 @@ pub use config::{
 pub use error::LearnerError;
 pub use learner::Learner;
 pub use reward::paper_reward;
+#[cfg(feature = "section-timing")]
+pub use sections::{SECTION_NAMES, section_ticks};
 pub use td::{PairTransition, PairUpdate, TdLambda};
