@@ -9,8 +9,10 @@
 //! end of the parameters is added lane by lane. The rest (the row sums with `μ_a`, `μ'_a` and the
 //! regressor, the scatter into the Jacobian) is the portable code's, in its order.
 //!
-//! [`Features`] forms a critic's features `∂W/∂θ = μ_a (ν_b r_k)` from a firing buffer without
-//! features, with the products `fuzzy-sets` takes (so the same numbers), four at a time.
+//! [`Features`] keeps a critic's features `∂W/∂θ = μ_a (ν_b r_k)` factored, formed from a firing
+//! buffer without features, and multiplies them out as they are read with the products
+//! `fuzzy-sets` takes (so the same numbers); [`Features::dot`] sums `⟨θ, ∂W/∂θ⟩` in
+//! `RuleBase::pair_output`'s order over the blocks its rows touch.
 //!
 //! "The same bits" holds for results that are not NaN: with an infinite input the two paths
 //! can give NaNs of different sign bits (Rust does not fix the bits of a NaN).

@@ -1,7 +1,7 @@
 //! Where the time of a learning step goes, for profiling. With the `section-timing` feature,
 //! [`Learner::step`](crate::Learner::step) reads the time-stamp counter (x86-64; a monotonic
 //! clock in nanoseconds elsewhere) at the boundaries of its parts and adds the differences to
-//! totals kept per thread; [`section_ticks`] reads them. Without the feature the marks compile
+//! totals kept per thread; `section_ticks` reads them. Without the feature the marks compile
 //! to nothing. The reads cost a few nanoseconds each and hold back the out-of-order overlap of
 //! neighbouring parts, so the totals are shares of a slightly slower step.
 
