@@ -83,7 +83,7 @@ fn main() -> ExitCode {
             "ticks", "share"
         );
         for (name, t) in mlac_core::SECTION_NAMES.iter().zip(ticks) {
-            let per_step = t as f64 / steps as f64;
+            let per_step = t as f64 / steps.max(1) as f64;
             println!(
                 "{per_step:>8.0} {:>5.1}%  {name}",
                 100.0 * t as f64 / total.max(1) as f64
@@ -91,7 +91,7 @@ fn main() -> ExitCode {
         }
         println!(
             "{:>8.0} {:>5.1}%  total",
-            total as f64 / steps as f64,
+            total as f64 / steps.max(1) as f64,
             100.0
         );
     }

@@ -80,6 +80,9 @@ struct Buffers {
     /// `Some` where this CPU runs the 256-bit code paths (AVX2); they give the same bits as
     /// the baseline ones.
     wide: Option<Wide>,
+    /// Tests: every row of every trace taken as live (the pass over all parameters).
+    #[cfg(test)]
+    all_rows_live: bool,
 }
 
 /// The model-learning actor-critic compensator of Algorithm 1, for a plant with state
@@ -197,6 +200,8 @@ impl Learner {
             centers,
             reference,
             wide: crate::td::wide_vectors(),
+            #[cfg(test)]
+            all_rows_live: false,
         };
         let mut learner = Self { state, buffers };
         if let Some(trial) = learner.state.trial {
@@ -432,6 +437,10 @@ impl Learner {
             let now = &self.buffers.features_now[j];
             let live_rows = &mut self.buffers.live_rows[j];
             *live_rows = hull(live_rows.clone(), now.rows());
+            #[cfg(test)]
+            if self.buffers.all_rows_live {
+                *live_rows = 0..now.n_rows();
+            }
             let transition = FactoredTransition {
                 now,
                 value_now: self.buffers.now_values[j],
@@ -627,7 +636,7 @@ impl Learner {
             .zip(&mut buffers.features_now)
         {
             features.form(firing, buffers.wide);
-            // `RuleBase::pair_output`'s sum, which the TD(λ) pass also takes.
+            // `RuleBase::pair_output`'s sum, which `Features::dot` takes after each TD(λ) pass.
             *value = features.dot(critic.params(), buffers.wide);
         }
     }
@@ -882,5 +891,66 @@ mod tests {
             serde_json::to_string(&learner).unwrap()
         };
         assert_eq!(run(false), run(true));
+    }
+
+    /// The learner's bookkeeping of the live trace rows changes nothing: against a learner that
+    /// passes over every row, the same learner bit for bit, with traces cleared at each trial
+    /// and kept across trials, in both trace orders, saved and loaded in the middle of a trial
+    /// (the loaded learner finds its live rows from the saved traces).
+    #[test]
+    fn the_live_rows_give_the_learner_of_the_pass_over_every_row() {
+        use crate::TraceOrder;
+        let trials = |learner: &mut Learner, from: usize, to: usize, save_at: Option<usize>| {
+            for trial in from..to {
+                let reference = [0.4 + 0.6 * (trial % 4) as f64, 0.0];
+                let mut state = [std::f64::consts::PI - 0.5 * trial as f64, 0.0];
+                let mut compensation = learner.begin_trial(&state, &reference).unwrap();
+                for k in 0..60 {
+                    let velocity = 0.9 * state[1] - 2.0 * (state[0] - reference[0])
+                        + 0.05 * compensation.clamp(-10.0, 10.0)
+                        + 0.1 * (k as f64).sin();
+                    state = [state[0] + 0.03 * velocity, velocity];
+                    compensation = learner
+                        .step(&state, &reference, compensation.clamp(-10.0, 10.0))
+                        .unwrap();
+                    if save_at == Some(trial * 60 + k) {
+                        let json = serde_json::to_string(&*learner).unwrap();
+                        *learner = serde_json::from_str(&json).unwrap();
+                    }
+                }
+            }
+        };
+        for reset in [true, false] {
+            for order in [TraceOrder::Accumulating, TraceOrder::Literal] {
+                let config = LearnerConfig {
+                    reset_traces_each_trial: reset,
+                    trace_order: order,
+                    ..LearnerConfig::paper()
+                };
+                let mut live = Learner::new(config, 3).unwrap();
+                let mut every_row = Learner::new(config, 3).unwrap();
+                every_row.buffers.all_rows_live = true;
+                trials(&mut live, 0, 5, Some(2 * 60 + 17));
+                trials(&mut every_row, 0, 5, None);
+                assert_eq!(
+                    serde_json::to_string(&live).unwrap(),
+                    serde_json::to_string(&every_row).unwrap(),
+                    "reset {reset}, {order:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn nonzero_rows_are_the_hull_of_the_rows_not_all_positive_zero() {
+        let rows = |values: &[f64]| nonzero_rows(values, 4);
+        assert_eq!(rows(&[0.0; 12]), 0..0);
+        let mut v = [0.0; 12];
+        v[4] = 1e-300;
+        assert_eq!(rows(&v), 1..2);
+        v[11] = -0.0;
+        assert_eq!(rows(&v), 1..4);
+        v[0] = f64::NAN;
+        assert_eq!(rows(&v), 0..4);
     }
 }

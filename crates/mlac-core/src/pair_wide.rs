@@ -205,11 +205,20 @@ impl Features {
         self.rows.clone()
     }
 
+    /// The number of rows (terms of the first variable).
+    #[cfg(test)]
+    pub(crate) fn n_rows(&self) -> usize {
+        self.mu.len()
+    }
+
     /// The factor `μ_a` of row `a` if its features may be non-zero (a kept row with `μ_a ≠ 0`).
     #[inline(always)]
     pub(crate) fn row_factor(&self, a: usize) -> Option<f64> {
+        if !self.rows.contains(&a) {
+            return None;
+        }
         let mu = self.mu[a];
-        (self.rows.contains(&a) && mu != 0.0).then_some(mu)
+        (mu != 0.0).then_some(mu)
     }
 
     /// The row features `ν_b r_k`, `width()` entries.
@@ -339,13 +348,14 @@ impl Features {
             };
             let mu = _mm256_set1_pd(mu);
             let (start, blocks) = self.row_blocks(a, done);
-            // The window of block `i` starts at `PAD + i - start` in `padded`.
-            let windows = self.padded[PAD..].as_ptr().wrapping_sub(start);
+            let padded = self.padded.as_ptr();
             for i in blocks.map(|b| LANES * b) {
-                // SAFETY: `i + 4 ≤ done ≤ theta.len()`, and the window lies inside `padded`
-                // (`row_blocks`): `windows + i` is `padded + PAD + i - start`.
+                // SAFETY: `i + 4 ≤ done ≤ theta.len()`, and the window of 4 from
+                // `PAD + i - start` (at least 1, as `i > start - 4`) lies inside `padded`
+                // (`row_blocks`).
                 unsafe {
-                    let g = _mm256_mul_pd(mu, _mm256_loadu_pd(windows.wrapping_add(i)));
+                    let window = padded.add(PAD + i - start);
+                    let g = _mm256_mul_pd(mu, _mm256_loadu_pd(window));
                     let t = _mm256_loadu_pd(theta.as_ptr().add(i));
                     partial = _mm256_add_pd(partial, _mm256_mul_pd(t, g));
                 }

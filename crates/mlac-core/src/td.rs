@@ -145,7 +145,11 @@ pub(crate) struct FactoredTransition<'a> {
 impl TdLambda {
     /// [`TdLambda::update_pair`] from factored features: the same TD error, parameters, trace
     /// and `W(x_{k+1})`, bit for bit (a test checks it), from a pass over the live rows of the
-    /// trace only, with the features multiplied out as they are read.
+    /// trace only, with the features multiplied out as they are read. Two differences remain,
+    /// both outside what a learner from [`crate::Learner::new`] meets: a parameter stored as
+    /// `-0.0` outside the live rows keeps its sign where the dense pass may add `+0.0` to it,
+    /// and an infinite parameter outside the next state's rows does not make `W(x_{k+1})` NaN
+    /// (the learner reports it when a state reaches its row).
     #[inline(always)]
     pub(crate) fn update_factored(
         &self,
@@ -156,6 +160,11 @@ impl TdLambda {
     ) -> PairUpdate {
         let n = critic.n_params();
         let width = transition.now.width();
+        let (live, rows) = (&transition.live_rows, transition.now.rows());
+        debug_assert!(
+            rows.is_empty() || (live.start <= rows.start && rows.end <= live.end),
+            "the live rows must hold the rows of the features of x_k"
+        );
         assert!(
             trace.len() == n
                 && transition.live_rows.end * width <= n
