@@ -869,25 +869,36 @@ mod tests {
 
     /// The AVX2 build of a step and the baseline one give the same learner, bit for bit (on a
     /// CPU without AVX2 both learners take the baseline path).
+    /// Trials of 60 steps on a stand-in transition that stays in the arm's range, from a
+    /// start and to a reference that change with the trial; after step `save_at` (counted over
+    /// all trials) the learner is saved and replaced by the loaded one.
+    fn run_trials(learner: &mut Learner, trials: usize, save_at: Option<usize>) {
+        for trial in 0..trials {
+            let reference = [0.4 + 0.6 * (trial % 4) as f64, 0.0];
+            let mut state = [std::f64::consts::PI - 0.5 * trial as f64, 0.0];
+            let mut compensation = learner.begin_trial(&state, &reference).unwrap();
+            for k in 0..60 {
+                let velocity = 0.9 * state[1] - 2.0 * (state[0] - reference[0])
+                    + 0.05 * compensation.clamp(-10.0, 10.0)
+                    + 0.1 * (k as f64).sin();
+                state = [state[0] + 0.03 * velocity, velocity];
+                compensation = learner
+                    .step(&state, &reference, compensation.clamp(-10.0, 10.0))
+                    .unwrap();
+                if save_at == Some(trial * 60 + k) {
+                    let json = serde_json::to_string(&*learner).unwrap();
+                    *learner = serde_json::from_str(&json).unwrap();
+                }
+            }
+        }
+    }
+
     #[test]
     fn wide_and_baseline_steps_give_the_same_learner() {
         let run = |wide: bool| {
             let mut learner = Learner::new(LearnerConfig::paper(), 11).unwrap();
             learner.buffers.wide = crate::td::wide_vectors().filter(|_| wide);
-            for trial in 0..4 {
-                let reference = [0.4 + 0.6 * trial as f64, 0.0];
-                let mut state = [std::f64::consts::PI, 0.0];
-                let mut compensation = learner.begin_trial(&state, &reference).unwrap();
-                for k in 0..60 {
-                    let velocity = 0.9 * state[1] - 2.0 * (state[0] - reference[0])
-                        + 0.05 * compensation.clamp(-10.0, 10.0)
-                        + 0.1 * (k as f64).sin();
-                    state = [state[0] + 0.03 * velocity, velocity];
-                    compensation = learner
-                        .step(&state, &reference, compensation.clamp(-10.0, 10.0))
-                        .unwrap();
-                }
-            }
+            run_trials(&mut learner, 4, None);
             serde_json::to_string(&learner).unwrap()
         };
         assert_eq!(run(false), run(true));
@@ -900,26 +911,6 @@ mod tests {
     #[test]
     fn the_live_rows_give_the_learner_of_the_pass_over_every_row() {
         use crate::TraceOrder;
-        let trials = |learner: &mut Learner, from: usize, to: usize, save_at: Option<usize>| {
-            for trial in from..to {
-                let reference = [0.4 + 0.6 * (trial % 4) as f64, 0.0];
-                let mut state = [std::f64::consts::PI - 0.5 * trial as f64, 0.0];
-                let mut compensation = learner.begin_trial(&state, &reference).unwrap();
-                for k in 0..60 {
-                    let velocity = 0.9 * state[1] - 2.0 * (state[0] - reference[0])
-                        + 0.05 * compensation.clamp(-10.0, 10.0)
-                        + 0.1 * (k as f64).sin();
-                    state = [state[0] + 0.03 * velocity, velocity];
-                    compensation = learner
-                        .step(&state, &reference, compensation.clamp(-10.0, 10.0))
-                        .unwrap();
-                    if save_at == Some(trial * 60 + k) {
-                        let json = serde_json::to_string(&*learner).unwrap();
-                        *learner = serde_json::from_str(&json).unwrap();
-                    }
-                }
-            }
-        };
         for reset in [true, false] {
             for order in [TraceOrder::Accumulating, TraceOrder::Literal] {
                 let config = LearnerConfig {
@@ -930,8 +921,8 @@ mod tests {
                 let mut live = Learner::new(config, 3).unwrap();
                 let mut every_row = Learner::new(config, 3).unwrap();
                 every_row.buffers.all_rows_live = true;
-                trials(&mut live, 0, 5, Some(2 * 60 + 17));
-                trials(&mut every_row, 0, 5, None);
+                run_trials(&mut live, 5, Some(2 * 60 + 17));
+                run_trials(&mut every_row, 5, None);
                 assert_eq!(
                     serde_json::to_string(&live).unwrap(),
                     serde_json::to_string(&every_row).unwrap(),

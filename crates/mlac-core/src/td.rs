@@ -250,13 +250,7 @@ impl RowPass {
     ) {
         for c in from..theta.len() {
             let feature = if FEATURES { mu * f[c] } else { 0.0 };
-            if LITERAL {
-                theta[c] += self.step * z[c];
-                z[c] = self.decay * z[c] + feature;
-            } else {
-                z[c] = self.decay * z[c] + feature;
-                theta[c] += self.step * z[c];
-            }
+            entry::<LITERAL>(self.decay, self.step, &mut theta[c], &mut z[c], feature);
         }
     }
 
@@ -462,13 +456,7 @@ impl DensePass<'_> {
 
     #[inline(always)]
     fn element<const LITERAL: bool>(&self, theta: &mut f64, z: &mut f64, f: f64) {
-        if LITERAL {
-            *theta += self.step * *z;
-            *z = self.decay * *z + f;
-        } else {
-            *z = self.decay * *z + f;
-            *theta += self.step * *z;
-        }
+        entry::<LITERAL>(self.decay, self.step, theta, z, f);
     }
 
     /// The last `n mod 4` parameters, one by one; returns their `Σ θ_i g_i` in order.
@@ -486,6 +474,19 @@ impl DensePass<'_> {
             sum += *theta * g;
         }
         sum
+    }
+}
+
+/// One parameter and its trace: accumulating `ζ ← decay ζ + f, θ ← θ + step ζ`, or literal
+/// `θ ← θ + step ζ, ζ ← decay ζ + f`.
+#[inline(always)]
+fn entry<const LITERAL: bool>(decay: f64, step: f64, theta: &mut f64, z: &mut f64, f: f64) {
+    if LITERAL {
+        *theta += step * *z;
+        *z = decay * *z + f;
+    } else {
+        *z = decay * *z + f;
+        *theta += step * *z;
     }
 }
 
