@@ -54,7 +54,7 @@ fn greedy_reward_at_half_pi_beats_the_pd_after_learning() {
     let after = greedy_trial(&arm, &rk4, Some(&mut learner), FRAC_PI_2);
     eprintln!("greedy reward at pi/2 after 150 trials: MLAC {after:.2}, PD alone {pd_alone:.2}");
     // Out of a maximum of 60: the PD alone scores about 8 here, its steady-state error being
-    // about 0.4 rad. "A clear margin" is asked for as at least 20 points more.
+    // about 0.64 rad. "A clear margin" is asked for as at least 20 points more.
     assert!(
         after > pd_alone + 20.0,
         "greedy MLAC {after:.2} vs PD {pd_alone:.2}"

@@ -254,7 +254,10 @@ mod tests {
     fn seeds_differ_per_experiment_and_are_stable() {
         assert_ne!(learner_seed(1, 0), learner_seed(1, 1));
         assert_ne!(learner_seed(1, 0), learner_seed(2, 0));
-        assert_eq!(learner_seed(7, 3), learner_seed(7, 3));
+        // Stable across versions: SplitMix64's published first output for state 0, and a
+        // value computed by an independent implementation.
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(learner_seed(7, 3), 7_758_145_696_617_331_093);
     }
 
     #[test]

@@ -202,8 +202,11 @@ impl Partition {
     }
 
     /// Raw degrees `μ_a(z)` into `degrees` (length [`Partition::n_terms`]).
+    ///
+    /// **Panics** if `degrees` is not of length [`Partition::n_terms`] (a programming error,
+    /// as for [`crate::RuleBase`]'s buffers).
     pub fn degrees(&self, z: f64, degrees: &mut [f64]) {
-        debug_assert_eq!(degrees.len(), self.terms.len());
+        check_length("degree", degrees, self.terms.len());
         for (out, term) in degrees.iter_mut().zip(&self.terms) {
             *out = term.value(z);
         }
@@ -212,6 +215,8 @@ impl Partition {
     /// Normalised degrees `ω_a(z)` and their derivatives `dω_a/dz` (each of length
     /// [`Partition::n_terms`]); see the type's documentation for the behaviour far outside.
     /// A NaN input gives NaN degrees.
+    ///
+    /// **Panics** if `degrees` or `derivatives` is not of length [`Partition::n_terms`].
     #[inline]
     pub fn normalized_degrees(&self, z: f64, degrees: &mut [f64], derivatives: &mut [f64]) {
         self.normalized_degrees_pruned(z, 0.0, degrees, derivatives);
@@ -224,6 +229,8 @@ impl Partition {
     /// `n_terms · tolerance` in the exact normalisation. Other partitions drop the terms below
     /// `tolerance` without renormalising. The largest term is always kept. `tolerance = 0` is
     /// exact.
+    ///
+    /// **Panics** if `degrees` or `derivatives` is not of length [`Partition::n_terms`].
     #[inline(always)]
     pub fn normalized_degrees_pruned(
         &self,
@@ -232,8 +239,8 @@ impl Partition {
         degrees: &mut [f64],
         derivatives: &mut [f64],
     ) {
-        debug_assert_eq!(degrees.len(), self.terms.len());
-        debug_assert_eq!(derivatives.len(), self.terms.len());
+        check_length("degree", degrees, self.terms.len());
+        check_length("derivative", derivatives, self.terms.len());
         if self.all_gaussian && !z.is_finite() {
             degrees.fill(f64::NAN);
             derivatives.fill(f64::NAN);
@@ -700,6 +707,16 @@ fn equidistant(min: f64, max: f64, n: usize) -> Result<impl Iterator<Item = f64>
     }))
 }
 
+/// The length check of the public degree methods: a `what` buffer holds one entry per term.
+#[inline(always)]
+fn check_length(what: &str, buffer: &[f64], n_terms: usize) {
+    assert!(
+        buffer.len() == n_terms,
+        "{what} buffer of length {} for a partition of {n_terms} terms",
+        buffer.len()
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -720,6 +737,26 @@ mod tests {
         assert_eq!(centers[0], -std::f64::consts::PI);
         assert_eq!(centers[8], std::f64::consts::PI);
         assert!((centers[4]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn buffers_of_the_wrong_length_panic_with_their_lengths() {
+        let p = Partition::gaussian_equidistant(-1.0, 1.0, 5, 0.1).unwrap();
+        let message = |f: &dyn Fn()| {
+            let panic = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+                .expect_err("a buffer of the wrong length");
+            panic.downcast_ref::<String>().cloned().unwrap_or_default()
+        };
+        let expected = "degree buffer of length 3 for a partition of 5 terms";
+        assert_eq!(message(&|| p.degrees(0.0, &mut [0.0; 3])), expected);
+        assert_eq!(
+            message(&|| p.normalized_degrees(0.0, &mut [0.0; 3], &mut [0.0; 5])),
+            expected
+        );
+        assert_eq!(
+            message(&|| p.normalized_degrees_pruned(0.2, 1e-3, &mut [0.0; 5], &mut [0.0; 3])),
+            "derivative buffer of length 3 for a partition of 5 terms"
+        );
     }
 
     #[test]

@@ -860,10 +860,13 @@ impl RuleBase {
 
     /// Raw (unnormalised) firing strengths `Π_e μ_{e, a_e}(z_e)` of every rule into `out`
     /// (length [`RuleBase::n_rules`]); uses `firing` as scratch and leaves it unusable for the
-    /// other methods until the next `fire`.
+    /// other methods until the next `fire`. It also forgets the inputs the buffer was fired
+    /// with, so [`RuleBase::fire_sharing`] does not copy these raw degrees.
     pub fn firing_strengths(&self, x: &[f64], firing: &mut Firing, out: &mut [f64]) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         assert_eq!(out.len(), self.n_rules, "firing strength length");
+        firing.inputs.fill(f64::NAN);
+        firing.tolerance = f64::NAN;
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
             antecedent

@@ -1200,3 +1200,32 @@ fn single_term_partitions_have_constant_degrees() {
     assert_eq!(full, consequent);
     assert_eq!(full, [0.5, 2.5, 3.0, 0.25 * -2.5]);
 }
+
+/// `firing_strengths` leaves raw degrees in its scratch buffer: a rule base sharing from that
+/// buffer at the same input and tolerance must compute its own normalised degrees.
+#[test]
+fn a_buffer_used_for_raw_strengths_is_not_shared() {
+    let partition = Partition::gaussian_equidistant(-1.0, 1.0, 5, 0.1).unwrap();
+    let actor = RuleBase::new(
+        1,
+        vec![Antecedent {
+            input: 0,
+            partition: partition.clone(),
+        }],
+        Consequent::Singleton,
+        1,
+    )
+    .unwrap();
+    let x = [0.3];
+    let mut used = actor.new_firing();
+    actor.fire_pruned(&x, 0.0, &mut used);
+    let mut strengths = vec![0.0; actor.n_rules()];
+    actor.firing_strengths(&x, &mut used, &mut strengths);
+    let mut fresh = actor.new_firing();
+    actor.fire_pruned(&x, 0.0, &mut fresh);
+    let mut shared = actor.new_firing();
+    actor.fire_sharing(&x, 0.0, &mut shared, Some((0, &actor, &used)));
+    assert_eq!(shared, fresh);
+    let sum: f64 = shared.weights().iter().sum();
+    assert!((sum - 1.0).abs() < 1e-12, "weights sum to {sum}");
+}

@@ -544,11 +544,16 @@ pub(crate) mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "pair firing buffer without features")]
     fn the_pair_output_of_a_firing_without_features_panics() {
         let critic = critic(3, 4, 2);
         let mut lean = critic.new_pair_firing_without_features().expect("pair");
         critic.fire_pair(&[0.1, 0.2], 0.0, &mut lean);
-        let _ = critic.pair_output(&lean);
+        let panic = std::panic::catch_unwind(|| critic.pair_output(&lean))
+            .expect_err("a firing without features has no pair output");
+        let message = panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied());
+        assert_eq!(message, Some("pair firing buffer without features"));
     }
 }

@@ -28,6 +28,9 @@ impl TdLambda {
     /// error `δ_k = r_{k+1} + γ W(x_{k+1}) - W(x_k)` (eq. (4)), computed with the parameters
     /// before the update. The critic has one output, so its features are `∇θW` and `trace` has
     /// its parameters' length.
+    ///
+    /// **Panics** if the critic has more than one output or `trace` is not of its parameters'
+    /// length (programming errors, as for the buffers of `fuzzy-sets`).
     pub fn update(
         &self,
         critic: &mut RuleBase,
@@ -36,8 +39,14 @@ impl TdLambda {
         value_next: f64,
         reward: f64,
     ) -> f64 {
-        debug_assert_eq!(critic.n_outputs(), 1);
-        debug_assert_eq!(trace.len(), critic.n_params());
+        assert_eq!(critic.n_outputs(), 1, "a critic has one output");
+        assert_eq!(
+            trace.len(),
+            critic.n_params(),
+            "trace of another critic (length {}, the critic has {} parameters)",
+            trace.len(),
+            critic.n_params()
+        );
         let mut value_now = [0.0];
         critic.output(now, &mut value_now);
         let delta = reward + self.discount * value_next - value_now[0];

@@ -89,13 +89,12 @@ fn corrupt_or_mismatched_saves_are_refused() {
     let json = serde_json::to_string(&learner).unwrap();
     assert!(serde_json::from_str::<Learner>(&json[..json.len() / 2]).is_err());
     let mut value = serde_json::to_value(&learner).unwrap();
-    value["discount"] = serde_json::json!(0.5);
-    assert!(
-        serde_json::from_value::<Learner>(value)
-            .unwrap_err()
-            .to_string()
-            .contains("discount")
-    );
+    value["config"]["discount"] = serde_json::json!(1.0);
+    let err = serde_json::from_value::<Learner>(value)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("discount"), "{err}");
+    assert!(!err.contains("unknown field"), "{err}");
 }
 
 #[test]
