@@ -240,12 +240,38 @@ fn exit_code(error: &anyhow::Error) -> u8 {
     if input_error { 2 } else { 1 }
 }
 
+/// The error and its causes joined by `: `, each cause left out whose text the message
+/// already holds (errors that print their source, as `RunnerError::Io` does).
+fn error_message(error: &anyhow::Error) -> String {
+    let mut message = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if !message.contains(&text) {
+            if !message.is_empty() {
+                message.push_str(": ");
+            }
+            message.push_str(&text);
+        }
+    }
+    message
+}
+
+/// Whether the error is a closed standard output (`mlac ... | head`), which ends the command
+/// quietly, as for other command-line tools. Only the commands' own writes to standard output
+/// fail with a bare I/O error; a failed write of a result file is a `RunnerError`.
+fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    error
+        .downcast_ref::<std::io::Error>()
+        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(error) if is_broken_pipe(&error) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("mlac: error: {error:#}");
+            eprintln!("mlac: error: {}", error_message(&error));
             ExitCode::from(exit_code(&error))
         }
     }
@@ -386,11 +412,12 @@ fn run_train(args: TrainArgs) -> Result<()> {
     let records = train(&setup, &options, &progress).context("training failed")?;
     progress.bar.finish_and_clear();
     let diverged = records.iter().filter(|record| record.diverged()).count();
-    println!(
+    writeln!(
+        std::io::stdout().lock(),
         "trained {} experiments ({diverged} diverged); models in {}",
         records.len(),
         args.out.join("models").display()
-    );
+    )?;
     Ok(())
 }
 
@@ -492,7 +519,7 @@ fn run_config(args: ConfigArgs) -> Result<()> {
         ConfigFormatArg::Json => config.to_json()?,
         ConfigFormatArg::Toml => config.to_toml()?,
     };
-    print!("{text}");
+    write!(std::io::stdout().lock(), "{text}")?;
     Ok(())
 }
 
@@ -580,4 +607,25 @@ fn run_bench_command(args: BenchArgs) -> Result<()> {
         report.reproduce_wall_seconds_without_figures
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_the_message_already_holds_is_printed_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::IsADirectory, "Is a directory");
+        let error = anyhow::Error::new(RunnerError::Io {
+            path: "out/fig4.png".into(),
+            source: io,
+        })
+        .context("reproduction failed");
+        assert_eq!(
+            error_message(&error),
+            "reproduction failed: out/fig4.png: Is a directory"
+        );
+        let chained = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_message(&chained), "outer: inner");
+    }
 }

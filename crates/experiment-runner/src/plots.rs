@@ -83,6 +83,9 @@ fn save(figure: &impl Figure, dir: &Path, name: &str) -> Result<(), RunnerError>
     commit(&temporary, &png_path)
 }
 
+/// The figures [`write_figures`] draws, each as `NAME.svg` and `NAME.png`.
+pub(crate) const FIGURES: [&str; 3] = ["fig4", "fig5", "actor"];
+
 /// Writes `fig4`, `fig5` and `actor` (SVG and PNG) into `dir`.
 pub fn write_figures(
     analysis: &Analysis,
@@ -95,10 +98,10 @@ pub fn write_figures(
             trial_samples,
         },
         dir,
-        "fig4",
+        FIGURES[0],
     )?;
-    save(&Fig5 { analysis }, dir, "fig5")?;
-    save(&ActorFigure { analysis }, dir, "actor")
+    save(&Fig5 { analysis }, dir, FIGURES[1])?;
+    save(&ActorFigure { analysis }, dir, FIGURES[2])
 }
 
 fn font(size: u32) -> FontDesc<'static> {

@@ -57,8 +57,29 @@ fn output_error(path: &Path, error: impl std::fmt::Display) -> RunnerError {
     }
 }
 
-/// Creates the output folder and its `experiments/` folder and writes `config.json`; any
-/// failure here is an unusable output folder.
+/// The files a run derives from its experiments, written after all of them have finished
+/// (`summary.json` last): an earlier run's must not stay beside a new run's experiments.
+fn derived_files() -> impl Iterator<Item = String> {
+    [
+        "summary.json",
+        "report.md",
+        "ablations.json",
+        "trials.csv",
+        "step_responses.csv",
+    ]
+    .into_iter()
+    .map(str::to_owned)
+    .chain(
+        plots::FIGURES
+            .iter()
+            .flat_map(|name| [format!("{name}.svg"), format!("{name}.png")]),
+    )
+}
+
+/// Creates the output folder and its `experiments/` folder, writes `config.json`, and
+/// removes what an earlier run derived there (so no summary makes an unfinished run look
+/// complete, and no report or table of another run stays); any failure here is an unusable
+/// output folder.
 fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
     fs::create_dir_all(out.join("experiments")).map_err(|error| output_error(out, error))?;
     write_atomic(
@@ -68,11 +89,16 @@ fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
     .map_err(|error| output_error(out, error))?;
     remove_stale_temporaries(out)?;
     remove_stale_temporaries(&out.join("experiments"))?;
-    // A summary from an earlier run must not make an unfinished one look complete.
-    match fs::remove_file(out.join("summary.json")) {
-        Err(error) if error.kind() != std::io::ErrorKind::NotFound => Err(output_error(out, error)),
-        _ => Ok(()),
+    for name in derived_files() {
+        let path = out.join(name);
+        match fs::remove_file(&path) {
+            Err(error) if error.kind() != std::io::ErrorKind::NotFound => {
+                return Err(output_error(&path, error));
+            }
+            _ => {}
+        }
     }
+    Ok(())
 }
 
 /// Removes the temporary files (`.NAME.tmp[.EXT]`) an interrupted run may have left in `dir`.
@@ -91,18 +117,22 @@ fn remove_stale_temporaries(dir: &Path) -> Result<(), RunnerError> {
     Ok(())
 }
 
-/// Removes experiment files (`NNN.json`) left by an earlier run.
-fn discard_experiment_files(out: &Path) -> Result<(), RunnerError> {
-    let dir = out.join("experiments");
-    let entries = fs::read_dir(&dir).map_err(|error| output_error(&dir, error))?;
+/// Removes the numbered files (`NNN.json`) an earlier run left in `dir` (experiment records
+/// or models), if `dir` exists.
+fn discard_numbered_files(dir: &Path) -> Result<(), RunnerError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(error) => return Err(output_error(dir, error)),
+    };
     for entry in entries {
-        let path = entry.map_err(|error| output_error(&dir, error))?.path();
-        let is_experiment = path.extension().is_some_and(|ext| ext == "json")
+        let path = entry.map_err(|error| output_error(dir, error))?.path();
+        let numbered = path.extension().is_some_and(|ext| ext == "json")
             && path
                 .file_stem()
                 .and_then(|stem| stem.to_str())
-                .is_some_and(|stem| stem.bytes().all(|b| b.is_ascii_digit()));
-        if is_experiment {
+                .is_some_and(|stem| !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_digit()));
+        if numbered && path.is_file() {
             fs::remove_file(&path).map_err(|error| output_error(&path, error))?;
         }
     }
@@ -194,32 +224,62 @@ fn load_record(
     Ok(record)
 }
 
-type FinishHook<'a> = &'a (dyn Fn(&Path, &ExperimentOutcome) -> Result<(), RunnerError> + Sync);
+/// What a set keeps beside its experiment records (`train`: the models).
+struct Extras<'a> {
+    /// Prepares the output folder for them, after the experiments on disk were checked.
+    prepare: &'a dyn Fn(&Path) -> Result<(), RunnerError>,
+    /// Whether a finished experiment found on disk has them whole.
+    complete: &'a dyn Fn(&Path, &ExperimentRecord) -> bool,
+    /// Writes them for an experiment that just finished (before its record).
+    on_finished: &'a (dyn Fn(&Path, &ExperimentOutcome) -> Result<(), RunnerError> + Sync),
+}
+
+impl Extras<'_> {
+    /// A set that keeps nothing beside its records.
+    const NONE: Extras<'static> = Extras {
+        prepare: &|_| Ok(()),
+        complete: &|_, _| true,
+        on_finished: &|_, _| Ok(()),
+    };
+}
 
 /// Runs the experiments of a set that are not on disk yet, writing each as it finishes, then
 /// reads all of them back (in index order). Returns the records and how many were resumed.
+///
+/// With `resume`, the experiments on disk are checked before anything in `out` changes, so a
+/// refused resume leaves the folder as it was; one whose extras are not complete runs again.
+/// Without it, earlier experiment files are discarded.
 fn run_set(
     setup: &Setup,
     options: &RunOptions,
     observer: &dyn Observer,
-    on_finished: FinishHook<'_>,
+    extras: &Extras<'_>,
 ) -> Result<(Vec<ExperimentRecord>, usize), RunnerError> {
     if options.jobs == 0 {
         return Err(RunnerError::config("jobs", "must be at least 1, got 0"));
     }
     let out = options.out.as_path();
-    prepare_output(setup, out)?;
-    if !options.resume {
-        discard_experiment_files(out)?;
-    }
     let digest = config_digest(setup)?;
     let experiments = setup.config().experiment.experiments;
+    let mut kept = vec![false; experiments];
+    if options.resume {
+        for (index, kept) in kept.iter_mut().enumerate() {
+            let path = experiment_path(out, index);
+            if path.exists() {
+                let record = load_record(setup, &path, index, &digest)?;
+                *kept = (extras.complete)(out, &record);
+            }
+        }
+    }
+    prepare_output(setup, out)?;
+    if !options.resume {
+        discard_numbered_files(&out.join("experiments"))?;
+    }
+    (extras.prepare)(out)?;
     let mut pending = Vec::new();
     let mut resumed = 0;
-    for index in 0..experiments {
-        let path = experiment_path(out, index);
-        if options.resume && path.exists() {
-            load_record(setup, &path, index, &digest)?;
+    for (index, &kept) in kept.iter().enumerate() {
+        if kept {
             observer.experiment_resumed(index);
             resumed += 1;
         } else {
@@ -240,7 +300,7 @@ fn run_set(
             .map(|&index| {
                 observer.experiment_started(index);
                 let outcome = run_experiment(setup, index, observer)?;
-                on_finished(out, &outcome)?;
+                (extras.on_finished)(out, &outcome)?;
                 write_atomic(
                     &experiment_path(out, index),
                     &to_json(&outcome.record, "experiment record")?,
@@ -273,7 +333,7 @@ pub fn reproduce(
     observer: &dyn Observer,
 ) -> Result<ReproduceOutcome, RunnerError> {
     let start = Instant::now();
-    let (records, resumed_experiments) = run_set(setup, options, observer, &|_, _| Ok(()))?;
+    let (records, resumed_experiments) = run_set(setup, options, observer, &Extras::NONE)?;
     let out = options.out.as_path();
     let mut analysis = analyse(setup, &records)?;
     write_atomic(&out.join("trials.csv"), &trials_csv(&records)?)?;
@@ -311,15 +371,22 @@ pub fn reproduce(
 
 /// The learning experiments alone: `config.json`, `experiments/NNN.json`, `trials.csv`, and
 /// each learner's whole state in `models/NNN.json` (a diverged learner is not saved).
-/// Returns the records in index order.
+/// Returns the records in index order. Without `resume`, earlier models in `out` are
+/// discarded; with it, an experiment whose model is missing, unreadable or of another
+/// learner configuration runs again.
 pub fn train(
     setup: &Setup,
     options: &RunOptions,
     observer: &dyn Observer,
 ) -> Result<Vec<ExperimentRecord>, RunnerError> {
-    let models = options.out.join("models");
-    fs::create_dir_all(&models).map_err(|error| output_error(&models, error))?;
-    remove_stale_temporaries(&models)?;
+    let learner_config = setup.config().learner;
+    let model_is_whole = |out: &Path, record: &ExperimentRecord| {
+        record.diverged()
+            || fs::read(model_path(out, record.index))
+                .ok()
+                .and_then(|bytes| serde_json::from_slice::<Learner>(&bytes).ok())
+                .is_some_and(|learner| *learner.config() == learner_config)
+    };
     let save_model = |out: &Path, outcome: &ExperimentOutcome| {
         if outcome.record.diverged() {
             return Ok(());
@@ -329,7 +396,22 @@ pub fn train(
             &to_json(&outcome.learner, "learner")?,
         )
     };
-    let (records, _) = run_set(setup, options, observer, &save_model)?;
+    let prepare_models = |out: &Path| {
+        let models = out.join("models");
+        fs::create_dir_all(&models).map_err(|error| output_error(&models, error))?;
+        remove_stale_temporaries(&models)?;
+        if options.resume {
+            Ok(())
+        } else {
+            discard_numbered_files(&models)
+        }
+    };
+    let extras = Extras {
+        prepare: &prepare_models,
+        complete: &model_is_whole,
+        on_finished: &save_model,
+    };
+    let (records, _) = run_set(setup, options, observer, &extras)?;
     write_atomic(&options.out.join("trials.csv"), &trials_csv(&records)?)?;
     Ok(records)
 }
@@ -347,10 +429,13 @@ pub fn load_model(path: &Path) -> Result<Compensator, RunnerError> {
     }
     match serde_json::from_slice::<Learner>(&bytes) {
         Ok(learner) => Ok(learner.compensator()),
-        Err(learner_error) => serde_json::from_slice::<Compensator>(&bytes).map_err(|_| {
-            model_error(format!(
-                "is neither a saved learner nor a compensator: {learner_error}"
-            ))
-        }),
+        Err(learner_error) => {
+            serde_json::from_slice::<Compensator>(&bytes).map_err(|compensator_error| {
+                model_error(format!(
+                    "is neither a saved learner ({learner_error}) nor a compensator \
+                     ({compensator_error})"
+                ))
+            })
+        }
     }
 }

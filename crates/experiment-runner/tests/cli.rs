@@ -98,6 +98,11 @@ fn bad_inputs_give_named_errors_and_status_2() {
     std::fs::write(&model_garbage, "{\"weights\": [1, 2]}").unwrap();
     let empty_model = dir.join("empty-model.json");
     std::fs::write(&empty_model, "").unwrap();
+    let negative_bound = dir.join("negative-bound.json");
+    let learner = mlac_core::Learner::new(mlac_core::LearnerConfig::paper(), 1).unwrap();
+    let mut compensator = serde_json::to_value(learner.compensator()).unwrap();
+    compensator["output_bound"] = serde_json::json!(-1.0);
+    std::fs::write(&negative_bound, compensator.to_string()).unwrap();
     let s = |text: &str| text.to_owned();
 
     let cases = vec![
@@ -326,7 +331,22 @@ fn bad_inputs_give_named_errors_and_status_2() {
                 s("--model"),
                 model_garbage.display().to_string(),
             ]),
-            expected: "is neither a saved learner nor a compensator",
+            expected: "is neither a saved learner (",
+        },
+        BadInput {
+            name: "compensator with a negative output bound",
+            file: None,
+            extra: Vec::new(),
+            command: Some(vec![
+                s("simulate"),
+                s("--controller"),
+                s("mlac"),
+                s("--reference"),
+                s("1"),
+                s("--model"),
+                negative_bound.display().to_string(),
+            ]),
+            expected: "nor a compensator (output_bound: must be positive and finite, got -1",
         },
         BadInput {
             name: "empty model file",
@@ -509,6 +529,32 @@ fn train_saves_models_that_simulate_loads() {
         report["cumulative_reward"].as_f64().unwrap(),
         trajectory.cumulative_reward(60)
     );
+}
+
+/// A reader that stops early (`mlac ... | head`) ends the command quietly: no error, no panic.
+#[test]
+fn a_closed_standard_output_ends_the_command_quietly() {
+    // About 200 KB of CSV, more than a pipe holds: the writes after the reader left fail.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mlac"))
+        .args([
+            "simulate",
+            "--controller",
+            "pd",
+            "--reference",
+            "1",
+            "--duration",
+            "100",
+            "--format",
+            "csv",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(stderr(&output), "");
 }
 
 #[test]
