@@ -222,13 +222,15 @@ impl Partition {
         self.normalized_degrees_pruned(z, 0.0, degrees, derivatives);
     }
 
-    /// As [`Partition::normalized_degrees`], but terms whose normalised degree is below
-    /// `tolerance` are set to exactly 0 (with derivative 0). For a Gaussian partition they are
-    /// recognised from their log-degree before any exponential is taken, and the kept terms
-    /// are normalised among themselves (they still sum to 1); the dropped terms weigh less than
-    /// `n_terms · tolerance` in the exact normalisation. Other partitions drop the terms below
-    /// `tolerance` without renormalising. The largest term is always kept. `tolerance = 0` is
-    /// exact.
+    /// As [`Partition::normalized_degrees`], but small terms are set to exactly 0 (with
+    /// derivative 0). For a Gaussian partition these are the terms whose degree relative to the
+    /// largest one, `μ_a / max_b μ_b`, is below `tolerance`, recognised from their log-degree
+    /// before any exponential is taken; the kept terms are normalised among themselves (they
+    /// still sum to 1). A dropped term's normalised degree `μ_a / Σ_b μ_b` is below its relative
+    /// degree, so the dropped terms weigh less than `n_terms · tolerance` in the exact
+    /// normalisation (a kept term may weigh less than `tolerance` there). Other partitions drop
+    /// the terms whose normalised degree is below `tolerance`, without renormalising. The
+    /// largest term is always kept. `tolerance = 0` is exact.
     ///
     /// **Panics** if `degrees` or `derivatives` is not of length [`Partition::n_terms`].
     #[inline(always)]

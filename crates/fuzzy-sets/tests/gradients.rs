@@ -616,6 +616,171 @@ proptest! {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Pruned evaluation: between the inputs where the set of kept terms changes, the pruned
+// degrees, outputs and Jacobians are smooth functions with their own analytic derivatives.
+// ---------------------------------------------------------------------------------------------
+
+/// A positive pruning tolerance.
+fn positive_tolerance() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(1e-10), Just(1e-4), Just(0.05)]
+}
+
+/// Which terms of `partition` the pruning at `tolerance` keeps at `z`.
+fn kept_terms(partition: &Partition, z: f64, tolerance: f64) -> Vec<bool> {
+    let n = partition.n_terms();
+    let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+    partition.normalized_degrees_pruned(z, tolerance, &mut w, &mut d);
+    w.iter().map(|&v| v != 0.0).collect()
+}
+
+/// Whether the kept terms of every antecedent read by input `j` are the same at each point of
+/// the 5-point stencil around `x[j]` with step `h` (the pruned function is smooth there).
+fn same_kept_terms_around(
+    rule_base: &RuleBase,
+    x: &[f64],
+    j: usize,
+    h: f64,
+    tolerance: f64,
+) -> bool {
+    rule_base
+        .antecedents()
+        .iter()
+        .filter(|a| a.input == j)
+        .all(|a| {
+            let kept = kept_terms(&a.partition, x[j], tolerance);
+            [-2.0, -1.0, 1.0, 2.0]
+                .iter()
+                .all(|k| kept_terms(&a.partition, x[j] + k * h, tolerance) == kept)
+        })
+}
+
+proptest! {
+    #![proptest_config(config(128, REGRESSIONS))]
+
+    /// (f') Pruned normalised degrees: their derivatives against central differences of the
+    /// pruned degrees, at inputs where the kept terms do not change within the stencil.
+    #[test]
+    fn grad_pruned_normalized_degrees_match_differences(
+        partition in partition(),
+        place in place(),
+        tolerance in positive_tolerance(),
+    ) {
+        let z = common::resolve(place, Some(&partition));
+        prop_assume!(!near_kink(&partition, z));
+        let h = input_step(z);
+        let kept = kept_terms(&partition, z, tolerance);
+        prop_assume!([-2.0, -1.0, 1.0, 2.0]
+            .iter()
+            .all(|k| kept_terms(&partition, z + k * h, tolerance) == kept));
+        let n = partition.n_terms();
+        let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+        partition.normalized_degrees_pruned(z, tolerance, &mut w, &mut d);
+        prop_assert!(w.iter().chain(&d).all(|v| v.is_finite()), "z = {:e}: {:?} {:?}", z, w, d);
+        let (mut w_moved, mut d_moved) = (vec![0.0; n], vec![0.0; n]);
+        let fd = central_difference(z, h, |value, out| {
+            partition.normalized_degrees_pruned(value, tolerance, out, &mut d_moved);
+        }, &mut w_moved);
+        let (activity, rate, log_size) = partition_scales(&partition, z);
+        let rounding = if activity > 0.0 { 1.0 + activity * log_size } else { 1.0 };
+        for (a, (analytic, numeric)) in d.iter().zip(&fd).enumerate() {
+            let bound = 1e-6 * numeric.abs() + 1e-6 * activity * rate + 1e-13 * rounding / h;
+            prop_assert!(
+                (analytic - numeric).abs() <= bound,
+                "z = {:e}, tolerance {:e}, dω_{}/dz: analytic {:e}, differences {:e}, bound {:e}",
+                z, tolerance, a, analytic, numeric, bound
+            );
+            if !kept[a] {
+                prop_assert_eq!(*analytic, 0.0);
+            }
+        }
+    }
+
+    /// (d') The Jacobian of the pruned grid evaluation (`fire_pruned`) against central
+    /// differences of its output, where the kept terms do not change within the stencil.
+    #[test]
+    fn grad_pruned_jacobian_matches_differences(
+        rule_base in rule_base(),
+        places in places(),
+        tolerance in positive_tolerance(),
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let (n, m) = (rule_base.n_inputs(), rule_base.n_outputs());
+        let mut firing = rule_base.new_firing();
+        rule_base.fire_pruned(&x, tolerance, &mut firing);
+        let mut jac = vec![0.0; m * n];
+        rule_base.jacobian(&firing, &mut jac);
+        prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
+        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
+        let mut moved = x.clone();
+        let mut firing_moved = rule_base.new_firing();
+        let mut y = vec![0.0; m];
+        for j in 0..n {
+            let h = input_step(x[j]);
+            if !same_kept_terms_around(&rule_base, &x, j, h, tolerance) {
+                continue;
+            }
+            let fd = central_difference(x[j], h, |value, out| {
+                moved[j] = value;
+                rule_base.fire_pruned(&moved, tolerance, &mut firing_moved);
+                rule_base.output(&firing_moved, out);
+            }, &mut y);
+            moved[j] = x[j];
+            for o in 0..m {
+                let analytic = jac[o * n + j];
+                let bound = input_tolerance(
+                    &rule_base, &x, j, h, fd[o], largest_output[o], largest_slope[o],
+                );
+                prop_assert!(
+                    (analytic - fd[o]).abs() <= bound,
+                    "∂y_{}/∂x_{} at x = {:?}, tolerance {:e}: analytic {:e}, differences {:e}, bound {:e}",
+                    o, j, x, tolerance, analytic, fd[o], bound
+                );
+            }
+        }
+    }
+
+    /// (g') The Jacobian of the pruned pair evaluation (the critics' `fire_pair` at a positive
+    /// tolerance) against central differences of its output, where the kept terms do not
+    /// change within the stencil.
+    #[test]
+    fn grad_pruned_pair_jacobian_matches_differences(
+        rule_base in pair_rule_base(),
+        places in places(),
+        tolerance in positive_tolerance(),
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let n = rule_base.n_inputs();
+        let firing = fire_pair(&rule_base, &x, tolerance);
+        let mut jac = vec![0.0; n];
+        rule_base.pair_output_and_jacobian(&firing, &mut jac);
+        prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
+        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
+        let mut moved = x.clone();
+        let mut firing_moved = rule_base.new_pair_firing().expect("pair");
+        let mut y = vec![0.0];
+        for j in 0..n {
+            let h = input_step(x[j]);
+            if !same_kept_terms_around(&rule_base, &x, j, h, tolerance) {
+                continue;
+            }
+            let fd = central_difference(x[j], h, |value, out| {
+                moved[j] = value;
+                rule_base.fire_pair(&moved, tolerance, &mut firing_moved);
+                out[0] = rule_base.pair_output(&firing_moved);
+            }, &mut y);
+            moved[j] = x[j];
+            let bound =
+                input_tolerance(&rule_base, &x, j, h, fd[0], largest_output[0], largest_slope[0]);
+            prop_assert!(
+                (jac[j] - fd[0]).abs() <= bound,
+                "∂y/∂x_{} at x = {:?}, tolerance {:e}: analytic {:e}, differences {:e}, bound {:e}",
+                j, x, tolerance, jac[j], fd[0], bound
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Two antecedents, one output, without the rule grid (`RuleBase::fire_pair`).
 // ---------------------------------------------------------------------------------------------
 

@@ -178,8 +178,9 @@ pub struct LearnerConfig {
     pub wrap_angle_error: bool,
     /// How `∇ₓV` is computed.
     pub value_gradient: ValueGradient,
-    /// Pruning of the critics' rule grids: per antecedent variable only the terms whose
-    /// normalised degree exceeds this tolerance are kept (0 keeps every rule, exactly). The
+    /// Pruning of the critics' rule grids: per antecedent variable, the Gaussian terms whose
+    /// degree relative to the largest term is below this tolerance are dropped
+    /// (`Partition::normalized_degrees_pruned`; 0 keeps every rule, exactly). The
     /// dropped rules weigh at most `ε = (N_φ + N_φ̇) · tolerance` in total, so each `W_j` is
     /// within `2ε/(1 − ε) · max_i |β_iᵀ[r; 1]|` of its exact value (`RuleBase::fire_pruned`; a
     /// property test checks the aggregated value against this bound).

@@ -46,6 +46,31 @@ fn exact_paper() -> LearnerConfig {
     }
 }
 
+/// Whether every critic keeps the same terms of each variable at `φ ± h` and `φ̇ ± h` as at
+/// `(φ, φ̇)` under the learner's pruning tolerance (so `V` is smooth across the differences).
+fn same_kept_terms_within(learner: &mlac_core::Learner, phi: f64, phi_dot: f64, h: f64) -> bool {
+    let tolerance = learner.config().pruning_tolerance;
+    let kept = |partition: &fuzzy_sets::Partition, z: f64| {
+        let n = partition.n_terms();
+        let (mut w, mut d) = (vec![0.0; n], vec![0.0; n]);
+        partition.normalized_degrees_pruned(z, tolerance, &mut w, &mut d);
+        w.iter().map(|&v| v != 0.0).collect::<Vec<_>>()
+    };
+    learner
+        .critics()
+        .iter()
+        .zip(learner.critic_references())
+        .all(|(critic, &center)| {
+            let antecedents = critic.antecedents();
+            let (angle, velocity) = (&antecedents[0].partition, &antecedents[1].partition);
+            let e = wrap(phi - center);
+            kept(angle, e + h) == kept(angle, e)
+                && kept(angle, e - h) == kept(angle, e)
+                && kept(velocity, phi_dot + h) == kept(velocity, phi_dot)
+                && kept(velocity, phi_dot - h) == kept(velocity, phi_dot)
+        })
+}
+
 fn config(raw_critic: bool) -> LearnerConfig {
     let mut config = exact_paper();
     if raw_critic {
@@ -59,11 +84,18 @@ proptest! {
     #![proptest_config(proptest_config())]
 
     /// `∇ₓV` of the aggregated critic (with the derivative of the membership degrees) against
-    /// central differences of `V`. Tolerance: 1e-6 absolute + 1e-5 relative, step 1e-6.
+    /// central differences of `V`, exact and pruned as the paper preset prunes (1e-10), where
+    /// no critic's kept terms change within the step. Tolerance: 1e-6 absolute + 1e-5
+    /// relative, step 1e-6.
     #[test]
-    fn grad_aggregated_value_gradient(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, reference in 0.0f64..std::f64::consts::PI, raw in any::<bool>()) {
-        let mut learner = trained_learner(config(raw), seed, 3, 20);
+    fn grad_aggregated_value_gradient(seed in 0u64..1000, phi in -4.0f64..4.0, phi_dot in -30.0f64..30.0, reference in 0.0f64..std::f64::consts::PI, raw in any::<bool>(), pruned in any::<bool>()) {
+        let mut config = config(raw);
+        if pruned {
+            config.pruning_tolerance = LearnerConfig::paper().pruning_tolerance;
+        }
+        let mut learner = trained_learner(config, seed, 3, 20);
         prop_assume!(away_from_wrap(phi, learner.critic_references()));
+        prop_assume!(same_kept_terms_within(&learner, phi, phi_dot, 1e-6));
         let r = [reference, 0.0];
         let g = learner.value_gradient_at(&[phi, phi_dot], &r);
         let h = 1e-6;
