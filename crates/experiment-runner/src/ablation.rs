@@ -2,7 +2,9 @@
 //! simulation) changed at a time, run on the same seeds, so that the report states the measured effect of each choice
 //! (`docs/paper-deviations.md` argues for them).
 
-use mlac_core::{Algorithm, ModelInit, ModelInput, RegressorScaling, TraceOrder, ValueGradient};
+use mlac_core::{
+    Algorithm, ModelInit, ModelInput, NextAction, RegressorScaling, TraceOrder, ValueGradient,
+};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -35,7 +37,7 @@ pub struct Ablation {
 }
 
 /// Every ablation, the literal readings of the paper first.
-pub const ABLATIONS: [Ablation; 12] = [
+pub const ABLATIONS: [Ablation; 13] = [
     Ablation {
         name: "raw-critic-regressor",
         description: "critic consequents in the raw regressor [phi - c_j, phi_dot, 1] with Table 2's alpha_c",
@@ -47,6 +49,12 @@ pub const ABLATIONS: [Ablation; 12] = [
         description: "Algorithm 1 lines 15-16 literally: parameters updated before the trace takes the current gradient",
         literal_paper: true,
         apply: |c| c.learner.trace_order = TraceOrder::Literal,
+    },
+    Ablation {
+        name: "next-action-before-actor-update",
+        description: "Algorithm 1 lines 8-9 literally: the next compensation from the actor before this step's update",
+        literal_paper: true,
+        apply: |c| c.learner.next_action = NextAction::BeforeActorUpdate,
     },
     Ablation {
         name: "no-pruning",
@@ -254,7 +262,7 @@ mod tests {
                 .count(),
             1
         );
-        assert_eq!(selected(AblationSet::Deviations).count(), 3);
+        assert_eq!(selected(AblationSet::Deviations).count(), 4);
         assert_eq!(selected(AblationSet::All).count(), ABLATIONS.len());
     }
 }

@@ -253,6 +253,7 @@ fn ablations_measure_each_deviation_on_the_same_seeds() {
             "preset",
             "raw-critic-regressor",
             "literal-trace-order",
+            "next-action-before-actor-update",
             "no-pruning"
         ]
     );

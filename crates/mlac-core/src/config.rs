@@ -53,6 +53,19 @@ pub enum TraceOrder {
     Literal,
 }
 
+/// Which actor parameters the next compensation `u_{k+1} = π(x_{k+1})` is computed with.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NextAction {
+    /// With `θᵃ_{k+1}`, after this step's actor update (line 9 of Algorithm 1): the action
+    /// taken reflects everything learnt from `x_k → x_{k+1}`.
+    #[default]
+    AfterActorUpdate,
+    /// Algorithm 1 read literally, line 8 before line 9: with `θᵃ_k`, the parameters before
+    /// this step's actor update.
+    BeforeActorUpdate,
+}
+
 /// What the process model sees as its input `u`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -178,6 +191,11 @@ pub struct LearnerConfig {
     pub wrap_angle_error: bool,
     /// How `∇ₓV` is computed.
     pub value_gradient: ValueGradient,
+    /// Whether the next compensation comes from the actor after or before this step's update.
+    /// Configurations without the field (from earlier versions) take the default,
+    /// [`NextAction::AfterActorUpdate`].
+    #[serde(default)]
+    pub next_action: NextAction,
     /// Pruning of the critics' rule grids: per antecedent variable, the Gaussian terms whose
     /// degree relative to the largest term is below this tolerance are dropped
     /// (`Partition::normalized_degrees_pruned`; 0 keeps every rule, exactly). The
@@ -241,6 +259,7 @@ impl LearnerConfig {
             actor_update_when_clipped: false,
             wrap_angle_error: true,
             value_gradient: ValueGradient::Full,
+            next_action: NextAction::AfterActorUpdate,
             pruning_tolerance: 1e-10,
         }
     }

@@ -12,8 +12,8 @@ use crate::pair_wide::{self, Features};
 use crate::sections::{self, Section};
 use crate::td::{FactoredTransition, Wide};
 use crate::{
-    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, RegressorScaling,
-    TdLambda, ValueGradient, paper_reward,
+    Algorithm, Compensator, LearnerConfig, LearnerError, ModelInit, ModelInput, NextAction,
+    RegressorScaling, TdLambda, ValueGradient, paper_reward,
 };
 
 /// Index of the angle in the state `[φ, φ̇]`.
@@ -383,6 +383,16 @@ impl Learner {
         finite("model prediction", prediction[0] + prediction[1], step)?;
 
         sections::mark(Section::Model);
+        // Line 8 before line 9, if so configured: the next compensation from `θᵃ_k`.
+        let early_output = match config.next_action {
+            NextAction::BeforeActorUpdate => {
+                self.state
+                    .actor
+                    .fire(&next_state[..1], &mut self.buffers.actor_next);
+                Some(self.bounded_actor_output(&self.buffers.actor_next))
+            }
+            NextAction::AfterActorUpdate => None,
+        };
         // Line 9: actor update, with the critic and the model before their own updates.
         let actor_gain = match config.algorithm {
             Algorithm::Mlac => {
@@ -464,12 +474,20 @@ impl Learner {
         );
 
         sections::mark(Section::Critics);
-        // Lines 8, 18–19: the next compensation.
-        self.state
-            .actor
-            .fire(&next_state[..1], &mut self.buffers.actor_next);
-        std::mem::swap(&mut self.buffers.actor_now, &mut self.buffers.actor_next);
-        let actor_output = self.bounded_actor_output(&self.buffers.actor_now);
+        // Lines 8, 18–19: the next compensation (by default from the updated actor).
+        let actor_output = match early_output {
+            Some(output) => {
+                std::mem::swap(&mut self.buffers.actor_now, &mut self.buffers.actor_next);
+                output
+            }
+            None => {
+                self.state
+                    .actor
+                    .fire(&next_state[..1], &mut self.buffers.actor_next);
+                std::mem::swap(&mut self.buffers.actor_now, &mut self.buffers.actor_next);
+                self.bounded_actor_output(&self.buffers.actor_now)
+            }
+        };
         finite("actor output", actor_output, step)?;
         let exploration = self.draw_exploration();
         self.state.trial = Some(TrialState {
@@ -867,8 +885,6 @@ fn same_structure(a: &RuleBase, b: &RuleBase) -> bool {
 mod tests {
     use super::*;
 
-    /// The AVX2 build of a step and the baseline one give the same learner, bit for bit (on a
-    /// CPU without AVX2 both learners take the baseline path).
     /// Trials of 60 steps on a stand-in transition that stays in the arm's range, from a
     /// start and to a reference that change with the trial; after step `save_at` (counted over
     /// all trials) the learner is saved and replaced by the loaded one.
@@ -893,6 +909,8 @@ mod tests {
         }
     }
 
+    /// The AVX2 build of a step and the baseline one give the same learner, bit for bit (on a
+    /// CPU without AVX2 both learners take the baseline path).
     #[test]
     fn wide_and_baseline_steps_give_the_same_learner() {
         let run = |wide: bool| {
@@ -902,6 +920,43 @@ mod tests {
             serde_json::to_string(&learner).unwrap()
         };
         assert_eq!(run(false), run(true));
+    }
+
+    /// `NextAction`: from the same learner, both orders make the same updates and draw the
+    /// same exploration; the compensations they return differ by `π(x_{k+1})` under the actor
+    /// after this step's update minus under the actor before it.
+    #[test]
+    fn the_next_action_comes_from_the_actor_before_or_after_its_update() {
+        let mut after = Learner::new(LearnerConfig::paper(), 5).unwrap();
+        run_trials(&mut after, 2, None);
+        let mut before = after.clone();
+        before.state.config.next_action = NextAction::BeforeActorUpdate;
+        let (state, reference) = ([1.0, 0.5], [1.2, 0.0]);
+        let compensation = after.begin_trial(&state, &reference).unwrap();
+        assert_eq!(
+            before.begin_trial(&state, &reference).unwrap(),
+            compensation
+        );
+        let actor_before = after.actor().clone();
+        let next = [1.02, 0.7];
+        let u_after = after.step(&next, &reference, compensation).unwrap();
+        let u_before = before.step(&next, &reference, compensation).unwrap();
+        assert_eq!(after.actor(), before.actor(), "the same actor update");
+        let bound = after.config().actor.output_bound;
+        let pi = |actor: &RuleBase| {
+            let mut firing = actor.new_firing();
+            let mut y = [0.0];
+            actor.evaluate(&next[..1], &mut firing, &mut y);
+            y[0].clamp(-bound, bound)
+        };
+        let (pi_old, pi_new) = (pi(&actor_before), pi(after.actor()));
+        assert!((pi_new - pi_old).abs() > 1e-9, "the actor moved at x_k+1");
+        let difference = u_after - u_before;
+        assert!(
+            (difference - (pi_new - pi_old)).abs() < 1e-12,
+            "{difference:e} vs {:e}",
+            pi_new - pi_old
+        );
     }
 
     /// The learner's bookkeeping of the live trace rows changes nothing: against a learner that

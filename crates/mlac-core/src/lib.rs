@@ -43,7 +43,7 @@ mod td;
 pub use compensator::Compensator;
 pub use config::{
     ActorConfig, Algorithm, CriticConfig, LearnerConfig, MAX_CRITIC_RULES, MAX_PARTITION_TERMS,
-    ModelConfig, ModelInit, ModelInput, PartitionConfig, RegressorScaling, TraceOrder,
+    ModelConfig, ModelInit, ModelInput, NextAction, PartitionConfig, RegressorScaling, TraceOrder,
     ValueGradient,
 };
 pub use error::LearnerError;
