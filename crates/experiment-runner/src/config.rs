@@ -80,12 +80,14 @@ pub struct ExperimentSettings {
     pub trial_duration: f64,
     /// Seed of the whole set; each experiment derives its own streams from it.
     pub seed: u64,
-    /// State `[phi, phi_dot]` (rad, rad/s) at which every trial starts (`[pi, 0]`: hanging down).
+    /// State `[phi, phi_dot]` (rad, rad/s) at which every trial starts (`[pi, 0]`: hanging
+    /// down): the angle in `[-π, π]`, the velocity within the critic's `phi_dot` domain.
     pub initial_state: [f64; 2],
     /// The reference angle of each trial is drawn uniformly from this interval (rad); it must
     /// lie within the critic's reference domain.
     pub reference_range: Interval,
-    /// Reference angles (rad) of the greedy evaluations (no exploration, no learning).
+    /// Reference angles (rad, each in `[-π, π]`) of the greedy evaluations (no exploration,
+    /// no learning).
     pub greedy_references: Vec<f64>,
     /// A greedy evaluation runs before the first trial, after every `eval_interval` trials and
     /// after the last trial.
@@ -93,7 +95,7 @@ pub struct ExperimentSettings {
     /// Window in trials of the analysis: the moving mean of the convergence trial, and the
     /// windows of the monotonicity and never-below-PD checks.
     pub analysis_window: usize,
-    /// Reference angles (rad) of the step responses after learning.
+    /// Reference angles (rad, each in `[-π, π]`) of the step responses after learning.
     pub step_references: Vec<f64>,
     /// Duration of a step response in s; the number of samples is
     /// `round(step_duration / plant.sample_period)`.
@@ -311,7 +313,23 @@ pub(crate) mod check {
         Ok(samples as usize)
     }
 
+    /// A finite value in `[min, max]`.
+    pub(crate) fn within(field: &str, value: f64, min: f64, max: f64) -> Result<(), RunnerError> {
+        finite(field, value)?;
+        if (min..=max).contains(&value) {
+            Ok(())
+        } else {
+            Err(RunnerError::config(
+                field,
+                format!("must lie within [{min}, {max}], got {value:?}"),
+            ))
+        }
+    }
+
+    /// One to `MAX_REFERENCES` reference angles, each in `[-π, π]` (every distinct angle once:
+    /// the PD acts on the unwrapped error, so a reference a turn away would spin the arm).
     pub(crate) fn references(field: &str, values: &[f64]) -> Result<(), RunnerError> {
+        use std::f64::consts::PI;
         count(
             &format!("{field} (length)"),
             values.len(),
@@ -319,7 +337,7 @@ pub(crate) mod check {
             super::MAX_REFERENCES,
         )?;
         for (idx, &value) in values.iter().enumerate() {
-            finite(&format!("{field}[{idx}]"), value)?;
+            within(&format!("{field}[{idx}]"), value, -PI, PI)?;
         }
         Ok(())
     }

@@ -4,6 +4,7 @@
 //! Exit status: 0 on success, 2 on a usage or configuration error (bad option, bad config
 //! file or model file, unusable output folder), 1 on a failure while running.
 
+use std::f64::consts::PI;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -169,7 +170,7 @@ struct SimulateArgs {
     #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
     reference: f64,
     /// Duration in s (default: the configuration's step duration).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Model file: a learner saved by `train` or a compensator (required for mlac).
     #[arg(long, value_name = "FILE")]
@@ -303,23 +304,36 @@ fn build_setup(
     seed: Option<u64>,
 ) -> Result<Setup> {
     let mut config = load_config(path)?;
+    // The file on its own first, so that its errors name it and those of the command-line
+    // overrides name them.
+    if let Some(path) = path {
+        Setup::new(config.clone()).map_err(|error| RunnerError::ConfigFile {
+            path: path.to_path_buf(),
+            reason: error.to_string(),
+        })?;
+    }
+    let mut overrides = Vec::new();
     if let Some(experiments) = experiments {
         config.experiment.experiments = experiments;
+        overrides.push(format!("--experiments {experiments}"));
     }
     if let Some(trials) = trials {
         config.experiment.trials = trials;
+        overrides.push(format!("--trials {trials}"));
     }
     if let Some(seed) = seed {
         config.experiment.seed = seed;
+        overrides.push(format!("--seed {seed}"));
     }
-    let setup = Setup::new(config).map_err(|error| match path {
-        Some(path) => RunnerError::ConfigFile {
-            path: path.to_path_buf(),
-            reason: error.to_string(),
-        },
-        None => error,
-    })?;
-    Ok(setup)
+    match Setup::new(config) {
+        Ok(setup) => Ok(setup),
+        Err(error) if overrides.is_empty() => Err(error.into()),
+        Err(error) => Err(UsageError(format!(
+            "{error} (with {} on the command line)",
+            overrides.join(" ")
+        ))
+        .into()),
+    }
 }
 
 fn jobs(requested: Option<usize>) -> Result<usize> {
@@ -441,9 +455,9 @@ struct SimulationReport {
 
 fn run_simulate(args: SimulateArgs) -> Result<()> {
     let setup = build_setup(args.config.as_deref(), None, None, None)?;
-    if !args.reference.is_finite() {
+    if !(-PI..=PI).contains(&args.reference) {
         return Err(UsageError(format!(
-            "--reference: must be finite, got {}",
+            "--reference: must lie within [-π, π] rad, got {:?}",
             args.reference
         ))
         .into());

@@ -1,5 +1,7 @@
 //! A checked configuration with the plant, integrator and controllers built from it.
 
+use std::f64::consts::PI;
+
 use mlac_core::{Learner, LearnerConfig, LearnerError};
 use nominal_control::{Pd, PdGravityFeedForward, Pid};
 use plant_arm::{Arm, Rk4};
@@ -91,8 +93,15 @@ impl Setup {
             plant.sample_period,
             1,
         )?;
-        check::finite("experiment.initial_state[0]", settings.initial_state[0])?;
-        check::finite("experiment.initial_state[1]", settings.initial_state[1])?;
+        let [phi_0, phi_dot_0] = settings.initial_state;
+        let velocity = &config.learner.critic.phi_dot;
+        check::within("experiment.initial_state[0]", phi_0, -PI, PI)?;
+        check::within(
+            "experiment.initial_state[1]",
+            phi_dot_0,
+            velocity.min,
+            velocity.max,
+        )?;
         let range = settings.reference_range;
         check::finite("experiment.reference_range.min", range.min)?;
         check::finite("experiment.reference_range.max", range.max)?;

@@ -132,7 +132,9 @@ pub struct ModelConfig {
     pub learning_rate: f64,
     /// Partition of the angle φ (rad).
     pub phi: PartitionConfig,
-    /// Scaling of the consequent regressor.
+    /// Scaling of the consequent regressor `[φ, φ̇, u, 1]`. Under [`RegressorScaling::Domain`]
+    /// φ is divided by the half-width of `phi`, u by `input_scale`, and φ̇ by the half-width of
+    /// the critic's `phi_dot` partition (the model has no velocity partition of its own).
     pub regressor: RegressorScaling,
     /// Scale (V) of the input entry of the regressor under [`RegressorScaling::Domain`].
     pub input_scale: f64,

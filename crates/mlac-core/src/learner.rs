@@ -501,7 +501,8 @@ impl Learner {
     }
 
     /// The greedy compensation `π(x)` (V): no exploration, no learning, bounded by the
-    /// configured output bound. Does not disturb the current trial.
+    /// configured output bound. Does not disturb the current trial. A query, unchecked: a
+    /// state that is not finite gives NaN (`step` and `begin_trial` reject such input).
     pub fn greedy(&mut self, state: &[f64; 2]) -> f64 {
         self.state
             .actor
@@ -509,7 +510,8 @@ impl Learner {
         self.bounded_actor_output(&self.buffers.actor_greedy)
     }
 
-    /// The aggregated value `V(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`.
+    /// The aggregated value `V(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`. A query,
+    /// unchecked: input that is not finite gives NaN.
     pub fn value(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> f64 {
         self.evaluate_critics_next(state, reference);
         self.buffers
@@ -521,14 +523,16 @@ impl Learner {
     }
 
     /// `∇ₓV(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`, as the actor update uses it
-    /// (exact, or consequent slopes only, as configured).
+    /// (exact, or consequent slopes only, as configured). A query, unchecked: input that is
+    /// not finite gives NaN.
     pub fn value_gradient_at(&mut self, state: &[f64; 2], reference: &[f64; 2]) -> [f64; 2] {
         self.evaluate_critics_next(state, reference);
         self.aggregated_value_gradient()
     }
 
     /// The process model's prediction of `x_{k+1}` from `state` and model input `u` (V), and
-    /// its derivative `∂f̂/∂u` (the column of the Jacobian the actor update uses).
+    /// its derivative `∂f̂/∂u` (the column of the Jacobian the actor update uses). A query,
+    /// unchecked: input that is not finite gives NaN.
     pub fn model_prediction(&mut self, state: &[f64; 2], input: f64) -> ([f64; 2], [f64; 2]) {
         let mut prediction = [0.0; 2];
         let mut jacobian = [0.0; 6];
