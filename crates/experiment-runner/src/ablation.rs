@@ -8,8 +8,9 @@ use mlac_core::{
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::analysis::{Summary, analyse};
+use crate::analysis::{Summary, TrialInterval, analyse};
 use crate::experiment::run_experiment;
+use crate::stats::mean_interval;
 use crate::{ExperimentConfig, NoObserver, RunnerError, Setup};
 
 /// Which ablations a reproduction runs.
@@ -141,6 +142,27 @@ pub struct AblationResult {
     pub greedy_mean: Option<f64>,
     /// `(reference, mean absolute steady-state error)` of the MLAC step responses, rad.
     pub steady_state_errors: Vec<(f64, Option<f64>)>,
+    /// Half-width of the 95 % Student-t interval of `mlac_mean_reward_last100`.
+    pub mlac_last100_half_width: Option<f64>,
+    /// 95 % percentile-bootstrap interval of `convergence_trial` over the experiments.
+    pub convergence_trial_interval: Option<TrialInterval>,
+    /// Each experiment's mean MLAC reward over the last 100 trials (null if it diverged).
+    pub mlac_last100_by_experiment: Vec<Option<f64>>,
+    /// The change of `mlac_mean_reward_last100` from the preset, paired by experiment (the
+    /// same seeds and references): null for the preset itself, or until
+    /// [`AblationResult::compare_with`] is called.
+    pub mlac_last100_change: Option<PairedChange>,
+}
+
+/// A mean paired difference over experiments with its 95 % Student-t interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairedChange {
+    /// Mean over the experiments finished in both runs of (this run - the other).
+    pub mean: f64,
+    /// Half-width of the 95 % interval (null with fewer than two pairs).
+    pub half_width: Option<f64>,
+    /// Number of pairs.
+    pub pairs: usize,
 }
 
 impl AblationResult {
@@ -165,7 +187,34 @@ impl AblationResult {
                 .filter(|s| s.controller == "mlac")
                 .map(|s| (s.reference, s.mean_abs_steady_state_error))
                 .collect(),
+            mlac_last100_half_width: summary.mlac_last100_half_width,
+            convergence_trial_interval: summary.convergence_trial_interval,
+            mlac_last100_by_experiment: summary.mlac_last100_by_experiment.clone(),
+            mlac_last100_change: None,
         }
+    }
+
+    /// Sets [`AblationResult::mlac_last100_change`] from `preset`, a run on the same seeds:
+    /// the per-experiment differences of the last-100-trial means over the experiments that
+    /// finished in both.
+    pub fn compare_with(&mut self, preset: &AblationResult) {
+        let differences: Vec<f64> = self
+            .mlac_last100_by_experiment
+            .iter()
+            .zip(&preset.mlac_last100_by_experiment)
+            .filter_map(|(this, other)| Some((*this)? - (*other)?))
+            .collect();
+        self.mlac_last100_change = (!differences.is_empty()).then(|| {
+            let interval = mean_interval(&differences);
+            PairedChange {
+                mean: interval.mean,
+                half_width: interval
+                    .half_width
+                    .is_finite()
+                    .then_some(interval.half_width),
+                pairs: differences.len(),
+            }
+        });
     }
 
     /// The row of the preset itself, from the reproduction's summary.

@@ -8,7 +8,10 @@
 //!   reward) at t. The final improvement is its mean over the last min(100, trials) trials.
 //! - Convergence trial: the first trial at which the trailing `analysis_window`-trial moving
 //!   mean of the improvement reaches 90 % of the final improvement (null if the final
-//!   improvement is not positive or it is never reached).
+//!   improvement is not positive or it is never reached). Its 95 % interval is a percentile
+//!   bootstrap over the experiments (1 000 resamples with replacement, drawn from ChaCha8
+//!   seeded with the set's seed on its own stream); the means over the last trials have
+//!   Student-t intervals over the experiments' own means.
 //! - Windows: consecutive, non-overlapping blocks of `analysis_window` trials (the last may be
 //!   shorter). A window is below PD if its mean MLAC reward over experiments is below the
 //!   paired PD mean. The improvement grows monotonically (claim 1) if no window's mean
@@ -21,6 +24,9 @@
 use plant_arm::Plant;
 use serde::{Deserialize, Serialize};
 
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
 use crate::closed_loop::{ControllerKind, Trajectory, simulate, trial_reward};
 use crate::experiment::ExperimentRecord;
 use crate::stats::{MeanInterval, mean, mean_interval, trailing_mean};
@@ -30,6 +36,31 @@ use crate::{RunnerError, Setup};
 pub const LAST_TRIALS: usize = 100;
 /// Fraction of the final improvement that defines the convergence trial.
 pub const CONVERGENCE_FRACTION: f64 = 0.9;
+/// Bootstrap resamples of the convergence trial's interval.
+pub const BOOTSTRAP_RESAMPLES: usize = 1_000;
+/// The ChaCha8 stream of the bootstrap (the trials' references take the streams
+/// `0..experiments`).
+const BOOTSTRAP_STREAM: u64 = u64::MAX;
+
+/// A 95 % interval of a trial index (1-based): `high` is `None` where more than 2.5 % of the
+/// resamples never reach the criterion within the trials.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrialInterval {
+    /// Lower end.
+    pub low: usize,
+    /// Upper end, or `None`: not reached.
+    pub high: Option<usize>,
+}
+
+impl TrialInterval {
+    /// `[low, high]`, or `[low, never]`.
+    pub fn show(&self) -> String {
+        match self.high {
+            Some(high) => format!("[{}, {high}]", self.low),
+            None => format!("[{}, never]", self.low),
+        }
+    }
+}
 /// Claim 4 holds if the MLAC's steady-state error is at most this fraction of the PD's.
 pub const STEADY_STATE_FRACTION: f64 = 0.1;
 /// Number of angles at which the learned actor is tabulated over [-pi, pi].
@@ -155,10 +186,22 @@ pub struct Summary {
     pub mlac_mean_reward_last100: Option<f64>,
     /// Mean reward of the PD alone on the same references (paired), same trials.
     pub pd_mean_reward_last100: Option<f64>,
+    /// Half-width of the 95 % Student-t interval of `mlac_mean_reward_last100` over the
+    /// experiments' own means (null with fewer than two finished experiments).
+    pub mlac_last100_half_width: Option<f64>,
+    /// Each experiment's mean MLAC trial reward over the last 100 trials, by experiment index
+    /// (null for a diverged one): what paired comparisons between runs on the same seeds use.
+    pub mlac_last100_by_experiment: Vec<Option<f64>>,
     /// `mlac_mean_reward_last100 - pd_mean_reward_last100`.
     pub final_improvement: Option<f64>,
+    /// Half-width of the 95 % Student-t interval of `final_improvement` over the experiments'
+    /// paired (MLAC - PD) means.
+    pub final_improvement_half_width: Option<f64>,
     /// First trial at which the moving mean improvement reaches 90 % of the final one.
     pub convergence_trial: Option<usize>,
+    /// 95 % percentile-bootstrap interval of `convergence_trial` over the experiments (null
+    /// with fewer than two finished experiments or without a convergence trial).
+    pub convergence_trial_interval: Option<TrialInterval>,
     /// Window of the moving mean and of the windows, in trials.
     pub analysis_window: usize,
     /// Windows whose mean MLAC reward over experiments is below the paired PD mean.
@@ -253,6 +296,68 @@ impl Finished<'_> {
     }
 }
 
+/// The convergence trial of a per-trial improvement curve: the first trial (1-based) at which
+/// its trailing `window`-trial mean reaches [`CONVERGENCE_FRACTION`] of its mean from
+/// `last_start` on, if that is positive.
+fn convergence(improvement: &[f64], last_start: usize, window: usize) -> Option<usize> {
+    let final_value = finite(mean(&improvement[last_start..]))?;
+    if final_value <= 0.0 {
+        return None;
+    }
+    trailing_mean(improvement, window)
+        .iter()
+        .position(|&value| value >= CONVERGENCE_FRACTION * final_value)
+        .map(|idx| idx + 1)
+}
+
+/// The 95 % percentile-bootstrap interval of the convergence trial over `records` (resampled
+/// with replacement, [`BOOTSTRAP_RESAMPLES`] times); a resample that never converges counts
+/// as beyond the last trial.
+fn bootstrap_convergence(
+    records: &[&ExperimentRecord],
+    seed: u64,
+    last_start: usize,
+    window: usize,
+) -> Option<TrialInterval> {
+    let n = records.len();
+    let trials = records.first()?.pd_rewards.len();
+    if n < 2 {
+        return None;
+    }
+    let gains: Vec<Vec<f64>> = records
+        .iter()
+        .map(|r| {
+            (0..trials)
+                .map(|t| r.mlac_rewards[t] - r.pd_rewards[t])
+                .collect()
+        })
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(BOOTSTRAP_STREAM);
+    let mut picks = vec![0; n];
+    let mut curve = vec![0.0; trials];
+    let mut trial_of: Vec<usize> = (0..BOOTSTRAP_RESAMPLES)
+        .map(|_| {
+            for pick in &mut picks {
+                *pick = rng.random_range(0..n);
+            }
+            for (t, value) in curve.iter_mut().enumerate() {
+                *value = picks.iter().map(|&e| gains[e][t]).sum::<f64>() / n as f64;
+            }
+            convergence(&curve, last_start, window).unwrap_or(usize::MAX)
+        })
+        .collect();
+    trial_of.sort_unstable();
+    let at = |quantile: f64| {
+        trial_of[((quantile * BOOTSTRAP_RESAMPLES as f64) as usize).min(BOOTSTRAP_RESAMPLES - 1)]
+    };
+    let (low, high) = (at(0.025), at(0.975));
+    (low != usize::MAX).then_some(TrialInterval {
+        low,
+        high: (high != usize::MAX).then_some(high),
+    })
+}
+
 fn step_summary(
     reference: f64,
     controller: &str,
@@ -312,24 +417,28 @@ pub fn analyse(setup: &Setup, records: &[ExperimentRecord]) -> Result<Analysis, 
     let trials_below_pd = improvement.iter().filter(|&&value| value < 0.0).count();
 
     let last_start = trials.saturating_sub(LAST_TRIALS);
-    let mlac_last = finite(mean(
-        &finished.window_mean(last_start, trials, |r| &r.mlac_rewards),
-    ));
-    let pd_last = finite(mean(
-        &finished.window_mean(last_start, trials, |r| &r.pd_rewards),
-    ));
+    let mlac_last_means = finished.window_mean(last_start, trials, |r| &r.mlac_rewards);
+    let pd_last_means = finished.window_mean(last_start, trials, |r| &r.pd_rewards);
+    let mlac_last = finite(mean(&mlac_last_means));
+    let pd_last = finite(mean(&pd_last_means));
     let final_improvement = finite(mean(&improvement[last_start..]));
+    let mlac_last100_half_width = finite(mean_interval(&mlac_last_means).half_width);
+    let paired_gains: Vec<f64> = mlac_last_means
+        .iter()
+        .zip(&pd_last_means)
+        .map(|(m, p)| m - p)
+        .collect();
+    let final_improvement_half_width = finite(mean_interval(&paired_gains).half_width);
+    let mut mlac_last100_by_experiment = vec![None; records.len()];
+    for (record, &value) in finished.records.iter().zip(&mlac_last_means) {
+        if let Some(slot) = mlac_last100_by_experiment.get_mut(record.index) {
+            *slot = finite(value);
+        }
+    }
 
-    let smoothed = trailing_mean(&improvement, window);
-    let convergence_trial =
-        final_improvement
-            .filter(|&value| value > 0.0)
-            .and_then(|final_value| {
-                smoothed
-                    .iter()
-                    .position(|&value| value >= CONVERGENCE_FRACTION * final_value)
-                    .map(|idx| idx + 1)
-            });
+    let convergence_trial = convergence(&improvement, last_start, window);
+    let convergence_trial_interval = convergence_trial
+        .and_then(|_| bootstrap_convergence(&finished.records, settings.seed, last_start, window));
 
     // Windows.
     let mut windows = Vec::new();
@@ -533,8 +642,12 @@ pub fn analyse(setup: &Setup, records: &[ExperimentRecord]) -> Result<Analysis, 
         divergences,
         mlac_mean_reward_last100: mlac_last,
         pd_mean_reward_last100: pd_last,
+        mlac_last100_half_width,
+        mlac_last100_by_experiment,
         final_improvement,
+        final_improvement_half_width,
         convergence_trial,
+        convergence_trial_interval,
         analysis_window: window,
         windows_below_pd,
         trials_below_pd,
@@ -605,14 +718,20 @@ fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
         held: summary.convergence_trial.is_some_and(|trial| trial <= 100),
         evidence: format!(
             "90 % of the final improvement ({} reward/trial: MLAC {} vs PD {} over the last {} trials) reached at trial {} \
-             ({window}-trial trailing moving mean)",
+             ({window}-trial trailing moving mean{})",
             show(summary.final_improvement),
             show(summary.mlac_mean_reward_last100),
             show(summary.pd_mean_reward_last100),
             LAST_TRIALS.min(summary.trials),
             summary
                 .convergence_trial
-                .map_or_else(|| "never".to_owned(), |trial| trial.to_string())
+                .map_or_else(|| "never".to_owned(), |trial| trial.to_string()),
+            summary
+                .convergence_trial_interval
+                .map_or_else(String::new, |interval| format!(
+                    "; 95 % bootstrap interval over the experiments {}",
+                    interval.show()
+                ))
         ),
     };
     let mut steady_held = !summary.step_responses.is_empty() && !none_finished;

@@ -40,10 +40,10 @@ mod run;
 mod setup;
 pub mod stats;
 
-pub use ablation::{ABLATIONS, Ablation, AblationResult, AblationSet, run_ablations};
+pub use ablation::{ABLATIONS, Ablation, AblationResult, AblationSet, PairedChange, run_ablations};
 pub use analysis::{
     ActorCurves, Analysis, Claim, DivergenceSummary, GreedyFinal, LearningCurves, Monotonicity,
-    StepResponseSummary, Summary, WindowSummary, analyse,
+    StepResponseSummary, Summary, TrialInterval, WindowSummary, analyse,
 };
 pub use bench::{BenchReport, run_bench};
 pub use closed_loop::{

@@ -15,6 +15,16 @@ fn show(value: Option<f64>, digits: usize) -> String {
     value.map_or_else(|| "n/a".to_owned(), |value| format!("{value:.digits$}"))
 }
 
+/// `value ± half_width` (the 95 % interval), or the value alone without a half-width.
+fn with_half_width(value: Option<f64>, half_width: Option<f64>, digits: usize) -> String {
+    match (value, half_width) {
+        (Some(_), Some(half_width)) => {
+            format!("{} ± {half_width:.digits$}", show(value, digits))
+        }
+        _ => show(value, digits),
+    }
+}
+
 /// Leaf-by-leaf differences between two JSON values, as (dotted path, paper, used).
 fn json_differences(
     path: &str,
@@ -133,7 +143,11 @@ pub fn render(
     let last = LAST_TRIALS.min(summary.trials);
     line(format!(
         "| MLAC mean trial reward, last {last} trials (learning, with exploration) | {} |",
-        show(summary.mlac_mean_reward_last100, 3)
+        with_half_width(
+            summary.mlac_mean_reward_last100,
+            summary.mlac_last100_half_width,
+            3
+        )
     ));
     line(format!(
         "| PD mean trial reward, last {last} trials (same references) | {} |",
@@ -141,14 +155,24 @@ pub fn render(
     ));
     line(format!(
         "| final improvement (MLAC - PD) | {} |",
-        show(summary.final_improvement, 3)
+        with_half_width(
+            summary.final_improvement,
+            summary.final_improvement_half_width,
+            3
+        )
     ));
     line(format!(
-        "| convergence trial (90 % of final improvement, {}-trial moving mean) | {} |",
+        "| convergence trial (90 % of final improvement, {}-trial moving mean) | {}{} |",
         summary.analysis_window,
         summary
             .convergence_trial
-            .map_or_else(|| "never".to_owned(), |trial| trial.to_string())
+            .map_or_else(|| "never".to_owned(), |trial| trial.to_string()),
+        summary
+            .convergence_trial_interval
+            .map_or_else(String::new, |interval| format!(
+                " (95 % bootstrap interval {})",
+                interval.show()
+            ))
     ));
     line(format!(
         "| {}-trial windows below PD | {} of {} |",
@@ -278,7 +302,10 @@ pub fn render(
              changed at a time. Rows marked *literal* are the literal reading of the paper (Table 2, Algorithm 1) where \
              this implementation departs from it; the others are the alternative of a choice the paper leaves open. \
              The reasons are in `{DEVIATIONS_DOC}`. Rewards are out of 60 per trial; |sse| is the mean absolute \
-             steady-state error of the 10 s step responses."
+             steady-state error of the 10 s step responses. MLAC last 100 is given with the half-width of its 95 % \
+             Student-t interval over the experiments; its change from the preset is paired by experiment (same seeds \
+             and references), with its 95 % interval; the convergence trial has its 95 % percentile-bootstrap \
+             interval over the experiments."
         ));
         line(String::new());
         let references: Vec<String> = ablations[0]
@@ -287,10 +314,10 @@ pub fn render(
             .map(|(r, _)| format!("{r:.3}"))
             .collect();
         line(format!(
-            "| configuration | change | MLAC last 100 | PD last 100 | converged at trial | windows below PD | diverged | greedy mean | \\|sse\\| [rad] at {} |",
+            "| configuration | change | MLAC last 100 | change from preset | PD last 100 | converged at trial | windows below PD | diverged | greedy mean | \\|sse\\| [rad] at {} |",
             references.join(" / ")
         ));
-        line("|---|---|---|---|---|---|---|---|---|".to_owned());
+        line("|---|---|---|---|---|---|---|---|---|---|".to_owned());
         for result in ablations {
             let errors: Vec<String> = result
                 .steady_state_errors
@@ -302,14 +329,24 @@ pub fn render(
             } else {
                 result.name.clone()
             };
+            let change = result.mlac_last100_change.map_or_else(
+                || "—".to_owned(),
+                |change| with_half_width(Some(change.mean), change.half_width, 3),
+            );
+            let converged = match (result.convergence_trial, result.convergence_trial_interval) {
+                (Some(trial), Some(interval)) => format!("{trial} {}", interval.show()),
+                (Some(trial), None) => trial.to_string(),
+                (None, _) => "never".to_owned(),
+            };
             line(format!(
-                "| {label} | {} | {} | {} | {} | {} | {} of {} | {} | {} |",
+                "| {label} | {} | {} | {change} | {} | {converged} | {} | {} of {} | {} | {} |",
                 result.description,
-                show(result.mlac_mean_reward_last100, 2),
+                with_half_width(
+                    result.mlac_mean_reward_last100,
+                    result.mlac_last100_half_width,
+                    2
+                ),
                 show(result.pd_mean_reward_last100, 2),
-                result
-                    .convergence_trial
-                    .map_or_else(|| "never".to_owned(), |t| t.to_string()),
                 result.windows_below_pd,
                 result.diverged_experiments,
                 summary.experiments,

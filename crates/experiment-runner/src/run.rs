@@ -346,8 +346,12 @@ pub fn reproduce(
     let figure_seconds = figures_start.elapsed().as_secs_f64();
     let mut ablation_results = Vec::new();
     if ablations != AblationSet::None {
-        ablation_results.push(AblationResult::preset(&analysis.summary));
-        ablation_results.extend(run_ablations(setup, ablations, options.jobs)?);
+        let preset = AblationResult::preset(&analysis.summary);
+        for mut result in run_ablations(setup, ablations, options.jobs)? {
+            result.compare_with(&preset);
+            ablation_results.push(result);
+        }
+        ablation_results.insert(0, preset);
         write_atomic(
             &out.join("ablations.json"),
             &to_json(&ablation_results, "ablations")?,

@@ -61,6 +61,32 @@ fn small_reproduction_writes_every_file_and_is_independent_of_jobs() {
         assert!((0.0..=60.0).contains(&value), "{field}: {value}");
     }
     assert!(summary.get("convergence_trial").is_some());
+    // The intervals: Student-t over the experiments' own last-trial means (t(0.975, 1) =
+    // 12.706 for two), and a bootstrap interval that holds the point estimate (with two
+    // experiments the resamples are {a, a}, {a, b} and {b, b}, each far above 2.5 %).
+    let by_experiment: Vec<f64> = summary["mlac_last100_by_experiment"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(by_experiment.len(), EXPERIMENTS);
+    let mean = by_experiment.iter().sum::<f64>() / EXPERIMENTS as f64;
+    assert!((summary["mlac_mean_reward_last100"].as_f64().unwrap() - mean).abs() < 1e-12);
+    let half_width = 12.706_204_736 * (by_experiment[0] - by_experiment[1]).abs() / 2.0;
+    let reported = summary["mlac_last100_half_width"].as_f64().unwrap();
+    assert!(
+        (reported - half_width).abs() < 1e-6 * half_width,
+        "{reported} vs {half_width}"
+    );
+    if let Some(trial) = summary["convergence_trial"].as_u64() {
+        let interval = &summary["convergence_trial_interval"];
+        let low = interval["low"].as_u64().unwrap();
+        assert!(low <= trial, "{interval} vs {trial}");
+        if let Some(high) = interval["high"].as_u64() {
+            assert!(trial <= high, "{interval} vs {trial}");
+        }
+    }
     assert!(summary["windows_below_pd"].as_u64().unwrap() <= 2);
     let greedy = &summary["greedy_final"];
     let n_references = setup.config().experiment.greedy_references.len();
@@ -277,6 +303,22 @@ fn ablations_measure_each_deviation_on_the_same_seeds() {
         rows[2]["mlac_mean_reward_last100"],
         rows[0]["mlac_mean_reward_last100"]
     );
+    // Its change from the preset is paired by experiment.
+    assert!(rows[0]["mlac_last100_change"].is_null());
+    let by_experiment = |row: &serde_json::Value| -> Vec<f64> {
+        row["mlac_last100_by_experiment"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (preset, literal) = (by_experiment(&rows[0]), by_experiment(&rows[2]));
+    let differences: Vec<f64> = literal.iter().zip(&preset).map(|(a, b)| a - b).collect();
+    let change = &rows[2]["mlac_last100_change"];
+    assert_eq!(change["pairs"], EXPERIMENTS);
+    let expected = differences.iter().sum::<f64>() / differences.len() as f64;
+    assert!((change["mean"].as_f64().unwrap() - expected).abs() < 1e-12);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for name in names {
         assert!(
