@@ -96,9 +96,13 @@ pub fn reference_sequence(setup: &Setup, index: usize) -> Vec<f64> {
 }
 
 /// FNV-1a 64-bit hash of the configuration's JSON, as 16 hex digits: the fingerprint that
-/// ties an experiment file to the configuration that produced it.
+/// ties an experiment file to the configuration that produced it. The number of experiments
+/// is left out (set to 0 before hashing): an experiment's seeds and references depend on its
+/// index alone, so a resumed set may be extended with more experiments.
 pub fn config_digest(setup: &Setup) -> Result<String, RunnerError> {
-    let json = setup.config().to_json()?;
+    let mut config = setup.config().clone();
+    config.experiment.experiments = 0;
+    let json = config.to_json()?;
     let hash = json.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |hash, byte| {
         (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3)
     });

@@ -74,7 +74,8 @@ struct ReproduceArgs {
     out: PathBuf,
     #[command(flatten)]
     set: SetOptions,
-    /// Keep the experiments already finished in DIR/experiments and run only the others.
+    /// Keep the experiments already finished in DIR/experiments (of the same configuration; the
+    /// number of experiments may grow) and run only the others.
     #[arg(long)]
     resume: bool,
     /// Also run the learner with one implementation choice changed at a time (same seeds) and

@@ -1,12 +1,12 @@
 //! What a run does to an output folder that already holds results: a refused resume changes
-//! nothing, a new run leaves nothing of the earlier one, and a resumed `train` completes
-//! what is missing.
+//! nothing, a new run leaves nothing of the earlier one, a resume may add experiments, and a
+//! resumed `train` completes what is missing.
 
 mod common;
 
 use std::path::Path;
 
-use common::{files, fresh_dir, small_config};
+use common::{assert_same_outputs, files, fresh_dir, small_config};
 use experiment_runner::{
     AblationSet, NoObserver, RunOptions, RunnerError, Setup, model_path, reproduce, train,
 };
@@ -116,4 +116,33 @@ fn train_discards_earlier_models_and_a_resume_reruns_a_missing_one() {
         files(&out) == first,
         "the resumed train did not restore the models"
     );
+}
+
+#[test]
+fn a_resume_with_more_experiments_keeps_the_finished_ones() {
+    let out = fresh_dir("output-extend");
+    reproduce(
+        &setup(2, 1),
+        &options(&out, false),
+        AblationSet::None,
+        &NoObserver,
+    )
+    .unwrap();
+    let extended = reproduce(
+        &setup(3, 1),
+        &options(&out, true),
+        AblationSet::None,
+        &NoObserver,
+    )
+    .unwrap();
+    assert_eq!(extended.resumed_experiments, 2);
+    let whole = fresh_dir("output-extend-whole");
+    reproduce(
+        &setup(3, 1),
+        &options(&whole, false),
+        AblationSet::None,
+        &NoObserver,
+    )
+    .unwrap();
+    assert_same_outputs(&out, &whole);
 }
