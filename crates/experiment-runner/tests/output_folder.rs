@@ -8,7 +8,8 @@ use std::path::Path;
 
 use common::{assert_same_outputs, files, fresh_dir, small_config};
 use experiment_runner::{
-    AblationSet, NoObserver, RunOptions, RunnerError, Setup, model_path, reproduce, train,
+    AblationSet, NoObserver, ReproduceOutcome, RunOptions, RunnerError, Setup, model_path,
+    reproduce, train,
 };
 
 fn setup(experiments: usize, seed: u64) -> Setup {
@@ -25,6 +26,22 @@ fn options(out: &Path, resume: bool) -> RunOptions {
     }
 }
 
+/// A reproduction of `experiments` experiments with `seed` into `out`.
+fn reproduce_into(
+    out: &Path,
+    experiments: usize,
+    seed: u64,
+    resume: bool,
+    ablations: AblationSet,
+) -> Result<ReproduceOutcome, RunnerError> {
+    reproduce(
+        &setup(experiments, seed),
+        &options(out, resume),
+        ablations,
+        &NoObserver,
+    )
+}
+
 /// The file names under `dir`, sorted.
 fn names(dir: &Path) -> Vec<String> {
     files(dir).into_keys().collect()
@@ -33,21 +50,10 @@ fn names(dir: &Path) -> Vec<String> {
 #[test]
 fn a_refused_resume_leaves_the_folder_as_it_was() {
     let out = fresh_dir("output-refused-resume");
-    reproduce(
-        &setup(2, 1),
-        &options(&out, false),
-        AblationSet::None,
-        &NoObserver,
-    )
-    .unwrap();
+    reproduce_into(&out, 2, 1, false, AblationSet::None).unwrap();
     let before = files(&out);
     assert!(before.contains_key("summary.json"));
-    let refused = reproduce(
-        &setup(2, 7),
-        &options(&out, true),
-        AblationSet::None,
-        &NoObserver,
-    );
+    let refused = reproduce_into(&out, 2, 7, true, AblationSet::None);
     assert!(
         matches!(refused, Err(RunnerError::Resume { .. })),
         "{refused:?}"
@@ -61,17 +67,10 @@ fn a_refused_resume_leaves_the_folder_as_it_was() {
 #[test]
 fn a_new_run_leaves_no_result_of_the_earlier_one() {
     let out = fresh_dir("output-rerun");
-    let ablations = AblationSet::Deviations;
-    reproduce(&setup(2, 1), &options(&out, false), ablations, &NoObserver).unwrap();
+    reproduce_into(&out, 2, 1, false, AblationSet::Deviations).unwrap();
     assert!(out.join("ablations.json").is_file());
     let earlier = files(&out);
-    reproduce(
-        &setup(1, 3),
-        &options(&out, false),
-        AblationSet::None,
-        &NoObserver,
-    )
-    .unwrap();
+    reproduce_into(&out, 1, 3, false, AblationSet::None).unwrap();
     let now = files(&out);
     assert!(!now.contains_key("ablations.json"), "{:?}", names(&out));
     assert!(
@@ -121,28 +120,10 @@ fn train_discards_earlier_models_and_a_resume_reruns_a_missing_one() {
 #[test]
 fn a_resume_with_more_experiments_keeps_the_finished_ones() {
     let out = fresh_dir("output-extend");
-    reproduce(
-        &setup(2, 1),
-        &options(&out, false),
-        AblationSet::None,
-        &NoObserver,
-    )
-    .unwrap();
-    let extended = reproduce(
-        &setup(3, 1),
-        &options(&out, true),
-        AblationSet::None,
-        &NoObserver,
-    )
-    .unwrap();
+    reproduce_into(&out, 2, 1, false, AblationSet::None).unwrap();
+    let extended = reproduce_into(&out, 3, 1, true, AblationSet::None).unwrap();
     assert_eq!(extended.resumed_experiments, 2);
     let whole = fresh_dir("output-extend-whole");
-    reproduce(
-        &setup(3, 1),
-        &options(&whole, false),
-        AblationSet::None,
-        &NoObserver,
-    )
-    .unwrap();
+    reproduce_into(&whole, 3, 1, false, AblationSet::None).unwrap();
     assert_same_outputs(&out, &whole);
 }

@@ -281,6 +281,61 @@ fn output_scales(rule_base: &RuleBase, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (largest_output, largest_slope)
 }
 
+/// The check of the module documentation for every input `j` that `check_input(j, h)` admits:
+/// the Jacobian `jac` (outputs × inputs, row-major) against 5-point central differences of
+/// `output_at`, with the documented tolerance.
+fn jacobian_matches_differences(
+    rule_base: &RuleBase,
+    x: &[f64],
+    jac: &[f64],
+    check_input: impl Fn(usize, f64) -> bool,
+    mut output_at: impl FnMut(&[f64], &mut [f64]),
+) -> Result<(), TestCaseError> {
+    let (n, m) = (rule_base.n_inputs(), rule_base.n_outputs());
+    let (largest_output, largest_slope) = output_scales(rule_base, x);
+    let mut moved = x.to_vec();
+    let mut y = vec![0.0; m];
+    for j in 0..n {
+        let h = input_step(x[j]);
+        if !check_input(j, h) {
+            continue;
+        }
+        let fd = central_difference(
+            x[j],
+            h,
+            |value, out| {
+                moved[j] = value;
+                output_at(&moved, out);
+            },
+            &mut y,
+        );
+        moved[j] = x[j];
+        for o in 0..m {
+            let analytic = jac[o * n + j];
+            let bound = input_tolerance(
+                rule_base,
+                x,
+                j,
+                h,
+                fd[o],
+                largest_output[o],
+                largest_slope[o],
+            );
+            prop_assert!(
+                (analytic - fd[o]).abs() <= bound,
+                "∂y_{}/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, bound {:e}",
+                o,
+                j,
+                x,
+                analytic,
+                fd[o],
+                bound
+            );
+        }
+    }
+    Ok(())
+}
+
 fn evaluate(rule_base: &RuleBase, x: &[f64]) -> (Firing, Vec<f64>) {
     let mut firing = rule_base.new_firing();
     let mut y = vec![0.0; rule_base.n_outputs()];
@@ -518,28 +573,10 @@ proptest! {
                 );
             }
         }
-        let mut moved = x.clone();
         let mut firing_moved = rule_base.new_firing();
-        let mut y = vec![0.0; m];
-        for j in 0..n {
-            let h = input_step(x[j]);
-            let fd = central_difference(x[j], h, |value, out| {
-                moved[j] = value;
-                rule_base.evaluate(&moved, &mut firing_moved, out);
-            }, &mut y);
-            moved[j] = x[j];
-            for o in 0..m {
-                let analytic = jac[o * n + j];
-                let tolerance = input_tolerance(
-                    &rule_base, &x, j, h, fd[o], largest_output[o], largest_slope[o],
-                );
-                prop_assert!(
-                    (analytic - fd[o]).abs() <= tolerance,
-                    "∂y_{}/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
-                    o, j, x, analytic, fd[o], tolerance
-                );
-            }
-        }
+        jacobian_matches_differences(&rule_base, &x, &jac, |_, _| true, |moved, out| {
+            rule_base.evaluate(moved, &mut firing_moved, out);
+        })?;
     }
 
     /// (e) `consequent_jacobian` is the consequent part computed independently, and equals the
@@ -710,33 +747,12 @@ proptest! {
         let mut jac = vec![0.0; m * n];
         rule_base.jacobian(&firing, &mut jac);
         prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
-        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
-        let mut moved = x.clone();
         let mut firing_moved = rule_base.new_firing();
-        let mut y = vec![0.0; m];
-        for j in 0..n {
-            let h = input_step(x[j]);
-            if !same_kept_terms_around(&rule_base, &x, j, h, tolerance) {
-                continue;
-            }
-            let fd = central_difference(x[j], h, |value, out| {
-                moved[j] = value;
-                rule_base.fire_pruned(&moved, tolerance, &mut firing_moved);
-                rule_base.output(&firing_moved, out);
-            }, &mut y);
-            moved[j] = x[j];
-            for o in 0..m {
-                let analytic = jac[o * n + j];
-                let bound = input_tolerance(
-                    &rule_base, &x, j, h, fd[o], largest_output[o], largest_slope[o],
-                );
-                prop_assert!(
-                    (analytic - fd[o]).abs() <= bound,
-                    "∂y_{}/∂x_{} at x = {:?}, tolerance {:e}: analytic {:e}, differences {:e}, bound {:e}",
-                    o, j, x, tolerance, analytic, fd[o], bound
-                );
-            }
-        }
+        let smooth = |j, h| same_kept_terms_around(&rule_base, &x, j, h, tolerance);
+        jacobian_matches_differences(&rule_base, &x, &jac, smooth, |moved, out| {
+            rule_base.fire_pruned(moved, tolerance, &mut firing_moved);
+            rule_base.output(&firing_moved, out);
+        })?;
     }
 
     /// (g') The Jacobian of the pruned pair evaluation (the critics' `fire_pair` at a positive
@@ -754,29 +770,12 @@ proptest! {
         let mut jac = vec![0.0; n];
         rule_base.pair_output_and_jacobian(&firing, &mut jac);
         prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
-        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
-        let mut moved = x.clone();
         let mut firing_moved = rule_base.new_pair_firing().expect("pair");
-        let mut y = vec![0.0];
-        for j in 0..n {
-            let h = input_step(x[j]);
-            if !same_kept_terms_around(&rule_base, &x, j, h, tolerance) {
-                continue;
-            }
-            let fd = central_difference(x[j], h, |value, out| {
-                moved[j] = value;
-                rule_base.fire_pair(&moved, tolerance, &mut firing_moved);
-                out[0] = rule_base.pair_output(&firing_moved);
-            }, &mut y);
-            moved[j] = x[j];
-            let bound =
-                input_tolerance(&rule_base, &x, j, h, fd[0], largest_output[0], largest_slope[0]);
-            prop_assert!(
-                (jac[j] - fd[0]).abs() <= bound,
-                "∂y/∂x_{} at x = {:?}, tolerance {:e}: analytic {:e}, differences {:e}, bound {:e}",
-                j, x, tolerance, jac[j], fd[0], bound
-            );
-        }
+        let smooth = |j, h| same_kept_terms_around(&rule_base, &x, j, h, tolerance);
+        jacobian_matches_differences(&rule_base, &x, &jac, smooth, |moved, out| {
+            rule_base.fire_pair(moved, tolerance, &mut firing_moved);
+            out[0] = rule_base.pair_output(&firing_moved);
+        })?;
     }
 }
 
@@ -817,26 +816,11 @@ proptest! {
         let mut jac = vec![0.0; n];
         rule_base.pair_output_and_jacobian(&firing, &mut jac);
         prop_assert!(jac.iter().all(|d| d.is_finite()), "{:?}", jac);
-        let (largest_output, largest_slope) = output_scales(&rule_base, &x);
-        let mut moved = x.clone();
         let mut firing_moved = rule_base.new_pair_firing().expect("pair");
-        let mut y = vec![0.0];
-        for j in 0..n {
-            let h = input_step(x[j]);
-            let fd = central_difference(x[j], h, |value, out| {
-                moved[j] = value;
-                rule_base.fire_pair(&moved, 0.0, &mut firing_moved);
-                out[0] = rule_base.pair_output(&firing_moved);
-            }, &mut y);
-            moved[j] = x[j];
-            let tolerance =
-                input_tolerance(&rule_base, &x, j, h, fd[0], largest_output[0], largest_slope[0]);
-            prop_assert!(
-                (jac[j] - fd[0]).abs() <= tolerance,
-                "∂y/∂x_{} at x = {:?}: analytic {:e}, differences {:e}, tolerance {:e}",
-                j, x, jac[j], fd[0], tolerance
-            );
-        }
+        jacobian_matches_differences(&rule_base, &x, &jac, |_, _| true, |moved, out| {
+            rule_base.fire_pair(moved, 0.0, &mut firing_moved);
+            out[0] = rule_base.pair_output(&firing_moved);
+        })?;
     }
 
     /// (h) Output, both Jacobians and the features of the pair evaluation equal those of the
