@@ -87,6 +87,22 @@ fn bad(
     }
 }
 
+/// `mlac simulate --controller mlac --reference 1 --model MODEL`.
+fn simulate_mlac_with(model: String) -> Vec<String> {
+    [
+        "simulate",
+        "--controller",
+        "mlac",
+        "--reference",
+        "1",
+        "--model",
+    ]
+    .into_iter()
+    .map(str::to_owned)
+    .chain([model])
+    .collect()
+}
+
 #[test]
 fn bad_inputs_give_named_errors_and_status_2() {
     let dir = fresh_dir("cli-bad-inputs");
@@ -338,60 +354,30 @@ fn bad_inputs_give_named_errors_and_status_2() {
             name: "missing model file",
             file: None,
             extra: Vec::new(),
-            command: Some(vec![
-                s("simulate"),
-                s("--controller"),
-                s("mlac"),
-                s("--reference"),
-                s("1"),
-                s("--model"),
+            command: Some(simulate_mlac_with(
                 dir.join("nope.json").display().to_string(),
-            ]),
+            )),
             expected: "model file",
         },
         BadInput {
             name: "model file of the wrong shape",
             file: None,
             extra: Vec::new(),
-            command: Some(vec![
-                s("simulate"),
-                s("--controller"),
-                s("mlac"),
-                s("--reference"),
-                s("1"),
-                s("--model"),
-                model_garbage.display().to_string(),
-            ]),
+            command: Some(simulate_mlac_with(model_garbage.display().to_string())),
             expected: "is neither a saved learner (",
         },
         BadInput {
             name: "compensator with a negative output bound",
             file: None,
             extra: Vec::new(),
-            command: Some(vec![
-                s("simulate"),
-                s("--controller"),
-                s("mlac"),
-                s("--reference"),
-                s("1"),
-                s("--model"),
-                negative_bound.display().to_string(),
-            ]),
+            command: Some(simulate_mlac_with(negative_bound.display().to_string())),
             expected: "nor a compensator (output_bound: must be positive and finite, got -1",
         },
         BadInput {
             name: "empty model file",
             file: None,
             extra: Vec::new(),
-            command: Some(vec![
-                s("simulate"),
-                s("--controller"),
-                s("mlac"),
-                s("--reference"),
-                s("1"),
-                s("--model"),
-                empty_model.display().to_string(),
-            ]),
+            command: Some(simulate_mlac_with(empty_model.display().to_string())),
             expected: "is empty",
         },
         BadInput {
