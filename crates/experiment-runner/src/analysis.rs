@@ -348,8 +348,11 @@ fn bootstrap_convergence(
         })
         .collect();
     trial_of.sort_unstable();
+    // The q-quantile of the B sorted values: the ⌈q B⌉-th smallest (1-based), so that at most
+    // 2.5 % of the resamples lie below the low end and at most 2.5 % above the high end.
     let at = |quantile: f64| {
-        trial_of[((quantile * BOOTSTRAP_RESAMPLES as f64) as usize).min(BOOTSTRAP_RESAMPLES - 1)]
+        let rank = (quantile * BOOTSTRAP_RESAMPLES as f64).ceil() as usize;
+        trial_of[rank.clamp(1, BOOTSTRAP_RESAMPLES) - 1]
     };
     let (low, high) = (at(0.025), at(0.975));
     (low != usize::MAX).then_some(TrialInterval {

@@ -243,12 +243,12 @@ fn exit_code(error: &anyhow::Error) -> u8 {
 }
 
 /// The error and its causes joined by `: `, each cause left out whose text the message
-/// already holds (errors that print their source, as `RunnerError::Io` does).
+/// already ends with (errors that print their source, as `RunnerError::Io` does).
 fn error_message(error: &anyhow::Error) -> String {
     let mut message = String::new();
     for cause in error.chain() {
         let text = cause.to_string();
-        if !message.contains(&text) {
+        if !message.ends_with(&text) {
             if !message.is_empty() {
                 message.push_str(": ");
             }
@@ -262,9 +262,15 @@ fn error_message(error: &anyhow::Error) -> String {
 /// quietly, as for other command-line tools. Only the commands' own writes to standard output
 /// fail with a bare I/O error; a failed write of a result file is a `RunnerError`.
 fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    let broken = Some(std::io::ErrorKind::BrokenPipe);
     error
         .downcast_ref::<std::io::Error>()
-        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        .map(std::io::Error::kind)
+        == broken
+        || error
+            .downcast_ref::<serde_json::Error>()
+            .and_then(serde_json::Error::io_error_kind)
+            == broken
 }
 
 fn main() -> ExitCode {
@@ -305,14 +311,7 @@ fn build_setup(
     seed: Option<u64>,
 ) -> Result<Setup> {
     let mut config = load_config(path)?;
-    // The file on its own first, so that its errors name it and those of the command-line
-    // overrides name them.
-    if let Some(path) = path {
-        Setup::new(config.clone()).map_err(|error| RunnerError::ConfigFile {
-            path: path.to_path_buf(),
-            reason: error.to_string(),
-        })?;
-    }
+    let file_config = config.clone();
     let mut overrides = Vec::new();
     if let Some(experiments) = experiments {
         config.experiment.experiments = experiments;
@@ -326,15 +325,30 @@ fn build_setup(
         config.experiment.seed = seed;
         overrides.push(format!("--seed {seed}"));
     }
-    match Setup::new(config) {
-        Ok(setup) => Ok(setup),
-        Err(error) if overrides.is_empty() => Err(error.into()),
-        Err(error) => Err(UsageError(format!(
+    let error = match Setup::new(config) {
+        Ok(setup) => return Ok(setup),
+        Err(error) => error,
+    };
+    // Whose mistake: the file's if it is invalid on its own (its own error), else the
+    // overrides'.
+    let file_error = match path {
+        Some(path) => Setup::new(file_config)
+            .err()
+            .map(|file_error| RunnerError::ConfigFile {
+                path: path.to_path_buf(),
+                reason: file_error.to_string(),
+            }),
+        None => None,
+    };
+    Err(match file_error {
+        Some(file_error) => file_error.into(),
+        None if overrides.is_empty() => error.into(),
+        None => UsageError(format!(
             "{error} (with {} on the command line)",
             overrides.join(" ")
         ))
-        .into()),
-    }
+        .into(),
+    })
 }
 
 fn jobs(requested: Option<usize>) -> Result<usize> {

@@ -77,10 +77,10 @@ fn derived_files() -> impl Iterator<Item = String> {
 }
 
 /// Creates the output folder and its `experiments/` folder, writes `config.json`, and
-/// removes what an earlier run derived there (so no summary makes an unfinished run look
-/// complete, and no report or table of another run stays); any failure here is an unusable
-/// output folder.
-fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
+/// removes the derived files `stale` (so no summary makes an unfinished run look complete,
+/// and no report or table of another run stays); any failure here is an unusable output
+/// folder.
+fn prepare_output(setup: &Setup, out: &Path, stale: &[String]) -> Result<(), RunnerError> {
     fs::create_dir_all(out.join("experiments")).map_err(|error| output_error(out, error))?;
     write_atomic(
         &out.join("config.json"),
@@ -89,7 +89,7 @@ fn prepare_output(setup: &Setup, out: &Path) -> Result<(), RunnerError> {
     .map_err(|error| output_error(out, error))?;
     remove_stale_temporaries(out)?;
     remove_stale_temporaries(&out.join("experiments"))?;
-    for name in derived_files() {
+    for name in stale {
         let path = out.join(name);
         match fs::remove_file(&path) {
             Err(error) if error.kind() != std::io::ErrorKind::NotFound => {
@@ -224,7 +224,8 @@ fn load_record(
     Ok(record)
 }
 
-/// What a set keeps beside its experiment records (`train`: the models).
+/// What a set keeps beside its experiment records (`train`: the models), and which derived
+/// files it writes again after a resume.
 struct Extras<'a> {
     /// Prepares the output folder for them, after the experiments on disk were checked.
     prepare: &'a dyn Fn(&Path) -> Result<(), RunnerError>,
@@ -232,15 +233,50 @@ struct Extras<'a> {
     complete: &'a dyn Fn(&Path, &ExperimentRecord) -> bool,
     /// Writes them for an experiment that just finished (before its record).
     on_finished: &'a (dyn Fn(&Path, &ExperimentOutcome) -> Result<(), RunnerError> + Sync),
+    /// The derived files the set writes (removed when it starts, with or without resume; a
+    /// run that does not resume removes every derived file).
+    rewrites: fn() -> Vec<String>,
 }
 
 impl Extras<'_> {
-    /// A set that keeps nothing beside its records.
+    /// A set that keeps nothing beside its records and writes every derived file.
     const NONE: Extras<'static> = Extras {
         prepare: &|_| Ok(()),
         complete: &|_, _| true,
         on_finished: &|_, _| Ok(()),
+        rewrites: || derived_files().collect(),
     };
+}
+
+/// On resume, an experiment file numbered at or beyond `experiments` (a run being shrunk):
+/// refused, since analysing fewer experiments would leave those results beside a summary
+/// that does not count them.
+fn check_no_experiments_beyond(out: &Path, experiments: usize) -> Result<(), RunnerError> {
+    let dir = out.join("experiments");
+    let Ok(entries) = fs::read_dir(&dir) else {
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let index = path
+            .extension()
+            .is_some_and(|ext| ext == "json")
+            .then(|| path.file_stem().and_then(|stem| stem.to_str()))
+            .flatten()
+            .filter(|stem| !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_digit()))
+            .and_then(|stem| stem.parse::<usize>().ok());
+        if let Some(index) = index.filter(|&index| index >= experiments) {
+            return Err(RunnerError::Resume {
+                path,
+                reason: format!(
+                    "holds experiment {index}, beyond the {experiments} of this run; resume with \
+                     --experiments {} or more, or use another --out",
+                    index + 1
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Runs the experiments of a set that are not on disk yet, writing each as it finishes, then
@@ -263,6 +299,7 @@ fn run_set(
     let experiments = setup.config().experiment.experiments;
     let mut kept = vec![false; experiments];
     if options.resume {
+        check_no_experiments_beyond(out, experiments)?;
         for (index, kept) in kept.iter_mut().enumerate() {
             let path = experiment_path(out, index);
             if path.exists() {
@@ -271,9 +308,13 @@ fn run_set(
             }
         }
     }
-    prepare_output(setup, out)?;
-    if !options.resume {
+    if options.resume {
+        prepare_output(setup, out, &(extras.rewrites)())?;
+    } else {
+        prepare_output(setup, out, &derived_files().collect::<Vec<_>>())?;
+        // The experiments of an earlier run, and the models `train` saved beside them.
         discard_numbered_files(&out.join("experiments"))?;
+        discard_numbered_files(&out.join("models"))?;
     }
     (extras.prepare)(out)?;
     let mut pending = Vec::new();
@@ -376,8 +417,10 @@ pub fn reproduce(
 /// The learning experiments alone: `config.json`, `experiments/NNN.json`, `trials.csv`, and
 /// each learner's whole state in `models/NNN.json` (a diverged learner is not saved).
 /// Returns the records in index order. Without `resume`, earlier models in `out` are
-/// discarded; with it, an experiment whose model is missing, unreadable or of another
-/// learner configuration runs again.
+/// discarded; with it, an experiment runs again whose model is missing, unreadable, of another
+/// learner configuration or not the learner of its record (its compensator differs), or that
+/// diverged and has a model.
+/// With `resume`, the files a reproduction derived from the same experiments stay.
 pub fn train(
     setup: &Setup,
     options: &RunOptions,
@@ -385,35 +428,40 @@ pub fn train(
 ) -> Result<Vec<ExperimentRecord>, RunnerError> {
     let learner_config = setup.config().learner;
     let model_is_whole = |out: &Path, record: &ExperimentRecord| {
-        record.diverged()
-            || fs::read(model_path(out, record.index))
-                .ok()
-                .and_then(|bytes| serde_json::from_slice::<Learner>(&bytes).ok())
-                .is_some_and(|learner| *learner.config() == learner_config)
+        let model = fs::read(model_path(out, record.index)).ok();
+        match (&record.compensator, model) {
+            (None, model) => model.is_none(),
+            (Some(_), None) => false,
+            (Some(compensator), Some(bytes)) => serde_json::from_slice::<Learner>(&bytes)
+                .is_ok_and(|learner| {
+                    *learner.config() == learner_config
+                        && serde_json::to_vec(&learner.compensator()).ok()
+                            == serde_json::to_vec(compensator).ok()
+                }),
+        }
     };
     let save_model = |out: &Path, outcome: &ExperimentOutcome| {
+        let path = model_path(out, outcome.record.index);
         if outcome.record.diverged() {
-            return Ok(());
+            return match fs::remove_file(&path) {
+                Err(error) if error.kind() != std::io::ErrorKind::NotFound => {
+                    Err(RunnerError::io(&path, error))
+                }
+                _ => Ok(()),
+            };
         }
-        write_atomic(
-            &model_path(out, outcome.record.index),
-            &to_json(&outcome.learner, "learner")?,
-        )
+        write_atomic(&path, &to_json(&outcome.learner, "learner")?)
     };
     let prepare_models = |out: &Path| {
         let models = out.join("models");
         fs::create_dir_all(&models).map_err(|error| output_error(&models, error))?;
-        remove_stale_temporaries(&models)?;
-        if options.resume {
-            Ok(())
-        } else {
-            discard_numbered_files(&models)
-        }
+        remove_stale_temporaries(&models)
     };
     let extras = Extras {
         prepare: &prepare_models,
         complete: &model_is_whole,
         on_finished: &save_model,
+        rewrites: || vec!["trials.csv".to_owned()],
     };
     let (records, _) = run_set(setup, options, observer, &extras)?;
     write_atomic(&options.out.join("trials.csv"), &trials_csv(&records)?)?;

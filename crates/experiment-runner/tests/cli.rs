@@ -549,30 +549,59 @@ fn train_saves_models_that_simulate_loads() {
     );
 }
 
+/// A file that is invalid alone is accepted with the override that makes it valid, and named
+/// as the culprit without one.
+#[test]
+fn an_override_can_complete_a_config_file() {
+    let dir = fresh_dir("cli-override-completes");
+    let mut config = small_config(1, 2);
+    config.experiment.analysis_window = 3;
+    let path = write_config(&dir, "window-3.json", &config);
+    let out = dir.join("out").display().to_string();
+    let args = |extra: &[&str]| {
+        let mut args = vec!["train", "--config", path.to_str().unwrap(), "--out", &out];
+        args.extend_from_slice(extra);
+        mlac(&args)
+    };
+    let refused = args(&[]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused)
+            .contains("window-3.json: experiment.analysis_window: must be at most 2, got 3"),
+        "{}",
+        stderr(&refused)
+    );
+    let completed = args(&["--trials", "3"]);
+    assert!(completed.status.success(), "{}", stderr(&completed));
+}
+
 /// A reader that stops early (`mlac ... | head`) ends the command quietly: no error, no panic.
 #[test]
 fn a_closed_standard_output_ends_the_command_quietly() {
-    // About 200 KB of CSV, more than a pipe holds: the writes after the reader left fail.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mlac"))
-        .args([
-            "simulate",
-            "--controller",
-            "pd",
-            "--reference",
-            "1",
-            "--duration",
-            "100",
-            "--format",
-            "csv",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let output = child.wait_with_output().unwrap();
-    assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(stderr(&output), "");
+    // Hundreds of KB of CSV or JSON, more than a pipe holds: the writes after the reader left
+    // fail (as plain writes and inside serde_json).
+    for format in ["csv", "json"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_mlac"))
+            .args([
+                "simulate",
+                "--controller",
+                "pd",
+                "--reference",
+                "1",
+                "--duration",
+                "100",
+                "--format",
+                format,
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let output = child.wait_with_output().unwrap();
+        assert!(output.status.success(), "{format}: {}", stderr(&output));
+        assert_eq!(stderr(&output), "", "{format}");
+    }
 }
 
 #[test]

@@ -127,3 +127,38 @@ fn a_resume_with_more_experiments_keeps_the_finished_ones() {
     reproduce_into(&whole, 3, 1, false, AblationSet::None).unwrap();
     assert_same_outputs(&out, &whole);
 }
+
+#[test]
+fn a_resume_that_would_shrink_the_set_is_refused() {
+    let out = fresh_dir("output-shrink");
+    reproduce_into(&out, 3, 1, false, AblationSet::None).unwrap();
+    let before = files(&out);
+    let refused = reproduce_into(&out, 2, 1, true, AblationSet::None);
+    let Err(RunnerError::Resume { reason, .. }) = refused else {
+        panic!("{refused:?}");
+    };
+    assert!(
+        reason.contains("holds experiment 2, beyond the 2 of this run"),
+        "{reason}"
+    );
+    assert!(
+        files(&out) == before,
+        "the refused resume changed the folder"
+    );
+}
+
+#[test]
+fn a_resumed_train_replaces_the_model_of_another_learner() {
+    let (first, other) = (
+        fresh_dir("output-train-first"),
+        fresh_dir("output-train-other"),
+    );
+    train(&setup(2, 1), &options(&first, false), &NoObserver).unwrap();
+    train(&setup(2, 9), &options(&other, false), &NoObserver).unwrap();
+    let expected = files(&other);
+    // A model of the seed-1 learner (same configuration, other experiment) beside a seed-9 record.
+    std::fs::copy(model_path(&first, 0), model_path(&other, 0)).unwrap();
+    assert!(files(&other) != expected);
+    train(&setup(2, 9), &options(&other, true), &NoObserver).unwrap();
+    assert!(files(&other) == expected, "the foreign model stayed");
+}

@@ -945,7 +945,15 @@ mod tests {
         let next = [1.02, 0.7];
         let u_after = after.step(&next, &reference, compensation).unwrap();
         let u_before = before.step(&next, &reference, compensation).unwrap();
-        assert_eq!(after.actor(), before.actor(), "the same actor update");
+        // The same updates of actor, model, critics and traces, and the same draws: the saved
+        // states differ only in the configuration and the action of the trial.
+        let state = |learner: &Learner| {
+            let mut value = serde_json::to_value(learner).unwrap();
+            let object = value.as_object_mut().unwrap();
+            assert!(object.remove("config").is_some() && object.remove("trial").is_some());
+            value
+        };
+        assert_eq!(state(&after), state(&before));
         let bound = after.config().actor.output_bound;
         let pi = |actor: &RuleBase| {
             let mut firing = actor.new_firing();
