@@ -117,6 +117,20 @@ fn remove_stale_temporaries(dir: &Path) -> Result<(), RunnerError> {
     Ok(())
 }
 
+/// The number `N` of a numbered file `N.json` (an experiment record or a model; `N` all
+/// digits).
+fn numbered_file_index(path: &Path) -> Option<usize> {
+    if path.extension().is_none_or(|ext| ext != "json") {
+        return None;
+    }
+    let stem = path.file_stem()?.to_str()?;
+    if stem.is_empty() || !stem.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    // A number too long for usize is numbered still, and beyond any set.
+    Some(stem.parse().unwrap_or(usize::MAX))
+}
+
 /// Removes the numbered files (`NNN.json`) an earlier run left in `dir` (experiment records
 /// or models), if `dir` exists.
 fn discard_numbered_files(dir: &Path) -> Result<(), RunnerError> {
@@ -127,12 +141,7 @@ fn discard_numbered_files(dir: &Path) -> Result<(), RunnerError> {
     };
     for entry in entries {
         let path = entry.map_err(|error| output_error(dir, error))?.path();
-        let numbered = path.extension().is_some_and(|ext| ext == "json")
-            && path
-                .file_stem()
-                .and_then(|stem| stem.to_str())
-                .is_some_and(|stem| !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_digit()));
-        if numbered && path.is_file() {
+        if numbered_file_index(&path).is_some() && path.is_file() {
             fs::remove_file(&path).map_err(|error| output_error(&path, error))?;
         }
     }
@@ -258,14 +267,7 @@ fn check_no_experiments_beyond(out: &Path, experiments: usize) -> Result<(), Run
     };
     for entry in entries.flatten() {
         let path = entry.path();
-        let index = path
-            .extension()
-            .is_some_and(|ext| ext == "json")
-            .then(|| path.file_stem().and_then(|stem| stem.to_str()))
-            .flatten()
-            .filter(|stem| !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_digit()))
-            .and_then(|stem| stem.parse::<usize>().ok());
-        if let Some(index) = index.filter(|&index| index >= experiments) {
+        if let Some(index) = numbered_file_index(&path).filter(|&index| index >= experiments) {
             return Err(RunnerError::Resume {
                 path,
                 reason: format!(
@@ -308,10 +310,13 @@ fn run_set(
             }
         }
     }
-    if options.resume {
-        prepare_output(setup, out, &(extras.rewrites)())?;
+    let stale: Vec<String> = if options.resume {
+        (extras.rewrites)()
     } else {
-        prepare_output(setup, out, &derived_files().collect::<Vec<_>>())?;
+        derived_files().collect()
+    };
+    prepare_output(setup, out, &stale)?;
+    if !options.resume {
         // The experiments of an earlier run, and the models `train` saved beside them.
         discard_numbered_files(&out.join("experiments"))?;
         discard_numbered_files(&out.join("models"))?;
