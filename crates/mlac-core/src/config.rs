@@ -356,7 +356,7 @@ impl PartitionConfig {
     }
 }
 
-fn positive(field: &str, value: f64) -> Result<(), LearnerError> {
+pub(crate) fn positive(field: &str, value: f64) -> Result<(), LearnerError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -367,7 +367,7 @@ fn positive(field: &str, value: f64) -> Result<(), LearnerError> {
     }
 }
 
-fn in_range(
+pub(crate) fn in_range(
     field: &str,
     value: f64,
     low: f64,

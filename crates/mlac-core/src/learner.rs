@@ -430,12 +430,7 @@ impl Learner {
 
         sections::mark(Section::ModelUpdate);
         // Lines 13–17: every individual critic on its own reward.
-        let td = TdLambda {
-            learning_rate: config.critic.learning_rate,
-            discount: config.discount,
-            trace_decay: config.trace_decay,
-            order: config.trace_order,
-        };
+        let td = TdLambda::of_critics(&config);
         let n_features = self.state.critics[0].n_features();
         for (j, critic) in self.state.critics.iter_mut().enumerate() {
             let reward = paper_reward(angle_error(

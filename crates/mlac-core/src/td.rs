@@ -6,20 +6,68 @@ use fuzzy_sets::{Firing, PairFiring, RuleBase};
 
 use crate::pair_wide::Features;
 
-use crate::TraceOrder;
+use crate::{LearnerConfig, LearnerError, TraceOrder};
 
 /// The TD(λ) rule of eqs. (4)–(6) for a critic whose value is linear in its parameters, so that
-/// `∇θW(x)` is the rule base's feature vector at `x`.
+/// `∇θW(x)` is the rule base's feature vector at `x`. Made by [`TdLambda::new`], which checks
+/// the ranges (as [`LearnerConfig::validate`] does for the learner's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TdLambda {
+    learning_rate: f64,
+    discount: f64,
+    trace_decay: f64,
+    order: TraceOrder,
+}
+
+impl TdLambda {
+    /// Step size `α_c` (positive, finite), discount `γ` in [0, 1), trace decay `λ` in [0, 1];
+    /// [`LearnerError::InvalidConfig`] names the value out of its range.
+    pub fn new(
+        learning_rate: f64,
+        discount: f64,
+        trace_decay: f64,
+        order: TraceOrder,
+    ) -> Result<Self, LearnerError> {
+        crate::config::positive("learning_rate", learning_rate)?;
+        crate::config::in_range("discount", discount, 0.0, 1.0, false)?;
+        crate::config::in_range("trace_decay", trace_decay, 0.0, 1.0, true)?;
+        Ok(Self {
+            learning_rate,
+            discount,
+            trace_decay,
+            order,
+        })
+    }
+
+    /// The learner's critic rule, from its validated configuration.
+    pub(crate) fn of_critics(config: &LearnerConfig) -> Self {
+        Self {
+            learning_rate: config.critic.learning_rate,
+            discount: config.discount,
+            trace_decay: config.trace_decay,
+            order: config.trace_order,
+        }
+    }
+
     /// Step size `α_c`.
-    pub learning_rate: f64,
+    pub fn learning_rate(&self) -> f64 {
+        self.learning_rate
+    }
+
     /// Discount `γ`.
-    pub discount: f64,
+    pub fn discount(&self) -> f64 {
+        self.discount
+    }
+
     /// Trace decay `λ`.
-    pub trace_decay: f64,
+    pub fn trace_decay(&self) -> f64 {
+        self.trace_decay
+    }
+
     /// When the current gradient enters the trace.
-    pub order: TraceOrder,
+    pub fn order(&self) -> TraceOrder {
+        self.order
+    }
 }
 
 impl TdLambda {
@@ -767,6 +815,26 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_rule_checks_its_ranges() {
+        let order = TraceOrder::Accumulating;
+        let named = |result: Result<TdLambda, LearnerError>| result.unwrap_err().to_string();
+        assert!(named(TdLambda::new(0.0, 0.9, 0.7, order)).starts_with("learning_rate:"));
+        assert!(named(TdLambda::new(0.1, 1.0, 0.7, order)).starts_with("discount:"));
+        assert!(named(TdLambda::new(0.1, f64::NAN, 0.7, order)).starts_with("discount:"));
+        assert!(named(TdLambda::new(0.1, 0.9, 1.5, order)).starts_with("trace_decay:"));
+        let td = TdLambda::new(0.1, 0.9, 1.0, TraceOrder::Literal).unwrap();
+        assert_eq!(
+            (
+                td.learning_rate(),
+                td.discount(),
+                td.trace_decay(),
+                td.order()
+            ),
+            (0.1, 0.9, 1.0, TraceOrder::Literal)
+        );
     }
 
     #[test]
