@@ -214,7 +214,9 @@ impl Partition {
 
     /// Normalised degrees `ω_a(z)` and their derivatives `dω_a/dz` (each of length
     /// [`Partition::n_terms`]); see the type's documentation for the behaviour far outside.
-    /// A NaN input gives NaN degrees.
+    /// A NaN input gives NaN degrees; so does an infinite one for a partition of Gaussians,
+    /// while a partition with piecewise-linear terms gives an infinite input degree 1 on the
+    /// outermost term in its direction (as far outside).
     ///
     /// **Panics** if `degrees` or `derivatives` is not of length [`Partition::n_terms`].
     #[inline]
@@ -739,6 +741,19 @@ mod tests {
         assert_eq!(centers[0], -std::f64::consts::PI);
         assert_eq!(centers[8], std::f64::consts::PI);
         assert!((centers[4]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn infinite_inputs_give_nan_for_gaussians_and_the_outer_term_for_ramps() {
+        let (mut w, mut d) = ([0.0; 4], [0.0; 4]);
+        let gaussian = Partition::gaussian_equidistant(-1.0, 1.0, 4, 0.1).unwrap();
+        gaussian.normalized_degrees(f64::INFINITY, &mut w, &mut d);
+        assert!(w.iter().chain(&d).all(|v| v.is_nan()), "{w:?} {d:?}");
+        let ramps = Partition::triangular_equidistant(-1.0, 1.0, 4).unwrap();
+        ramps.normalized_degrees(f64::INFINITY, &mut w, &mut d);
+        assert_eq!((w, d), ([0.0, 0.0, 0.0, 1.0], [0.0; 4]));
+        ramps.normalized_degrees(f64::NEG_INFINITY, &mut w, &mut d);
+        assert_eq!((w, d), ([1.0, 0.0, 0.0, 0.0], [0.0; 4]));
     }
 
     #[test]
