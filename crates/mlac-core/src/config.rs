@@ -186,8 +186,9 @@ pub struct LearnerConfig {
     pub reset_traces_each_trial: bool,
     /// Input the process model is identified with.
     pub model_input: ModelInput,
-    /// Update the actor on samples where saturation clipped the compensation. The true
-    /// `∂x_{k+1}/∂u` is zero there, so the default skips those updates.
+    /// Update the actor on samples where saturation clipped the compensation, or where the
+    /// actor's output bound clipped `π(x_k)`. The true `∂x_{k+1}/∂θᵃ` is zero there, so the
+    /// default skips those updates.
     pub actor_update_when_clipped: bool,
     /// Wrap angle errors `φ - c_j` (critic input and rewards) into `[-π, π)`.
     pub wrap_angle_error: bool,

@@ -35,6 +35,10 @@ const CLIP_TOLERANCE: f64 = 1e-9;
 struct TrialState {
     state: [f64; 2],
     actor_output: f64,
+    /// Whether the actor's output bound clipped `actor_output` (absent in learners saved by
+    /// earlier versions: false).
+    #[serde(default)]
+    actor_bounded: bool,
     exploration: f64,
 }
 
@@ -262,11 +266,12 @@ impl Learner {
             self.buffers.live_rows.fill(0..0);
         }
         self.fire_at_current(state);
-        let actor_output = self.bounded_actor_output(&self.buffers.actor_now);
+        let (actor_output, actor_bounded) = self.bounded_actor_output(&self.buffers.actor_now);
         let exploration = self.draw_exploration();
         self.state.trial = Some(TrialState {
             state: *state,
             actor_output,
+            actor_bounded,
             exploration,
         });
         finite("actor output", actor_output, self.state.steps)?;
@@ -410,7 +415,9 @@ impl Learner {
             }
         };
         finite("actor update", actor_gain, step)?;
-        if !clipped || config.actor_update_when_clipped {
+        // Where the actor's own output bound clipped `π(x_k)`, the action did not depend on
+        // `θᵃ` either (`∂u/∂θᵃ = 0`): those samples are skipped like the actuator's.
+        if !(clipped || trial.actor_bounded) || config.actor_update_when_clipped {
             self.state.actor.update_params(
                 &self.buffers.actor_now,
                 &[actor_gain],
@@ -470,7 +477,7 @@ impl Learner {
 
         sections::mark(Section::Critics);
         // Lines 8, 18–19: the next compensation (by default from the updated actor).
-        let actor_output = match early_output {
+        let (actor_output, actor_bounded) = match early_output {
             Some(output) => {
                 std::mem::swap(&mut self.buffers.actor_now, &mut self.buffers.actor_next);
                 output
@@ -488,6 +495,7 @@ impl Learner {
         self.state.trial = Some(TrialState {
             state: *next_state,
             actor_output,
+            actor_bounded,
             exploration,
         });
         self.state.steps += 1;
@@ -502,7 +510,7 @@ impl Learner {
         self.state
             .actor
             .fire(&state[..1], &mut self.buffers.actor_greedy);
-        self.bounded_actor_output(&self.buffers.actor_greedy)
+        self.bounded_actor_output(&self.buffers.actor_greedy).0
     }
 
     /// The aggregated value `V(x - x_r, x_r)` at `state` for reference `[φ_r, 0]`. A query,
@@ -658,15 +666,17 @@ impl Learner {
         }
     }
 
+    /// `π` from `firing`, bounded by the configured output bound, and whether the bound
+    /// clipped it.
     #[inline(always)]
-    fn bounded_actor_output(&self, firing: &Firing) -> f64 {
+    fn bounded_actor_output(&self, firing: &Firing) -> (f64, bool) {
         let mut y = [0.0];
         self.state.actor.output(firing, &mut y);
         let bound = self.state.config.actor.output_bound;
         if y[0].is_nan() {
-            y[0]
+            (y[0], false)
         } else {
-            y[0].clamp(-bound, bound)
+            (y[0].clamp(-bound, bound), y[0].abs() > bound)
         }
     }
 
@@ -964,6 +974,32 @@ mod tests {
             "{difference:e} vs {:e}",
             pi_new - pi_old
         );
+    }
+
+    /// A sample whose action the actor's own bound clipped leaves the actor as it was (its
+    /// action did not depend on `θᵃ`), unless updates on clipped samples are asked for.
+    #[test]
+    fn an_action_clipped_by_the_actor_bound_does_not_move_the_actor() {
+        let mut trained = Learner::new(LearnerConfig::paper(), 5).unwrap();
+        run_trials(&mut trained, 2, None);
+        let (state, reference, next) = ([1.0, 0.5], [1.2, 0.0], [1.02, 0.7]);
+        let moved = |update_when_clipped: bool, bound: f64| {
+            let mut learner = trained.clone();
+            learner.state.config.actor.output_bound = bound;
+            learner.state.config.actor_update_when_clipped = update_when_clipped;
+            let before = learner.actor().clone();
+            let compensation = learner.begin_trial(&state, &reference).unwrap();
+            // The whole compensation reaches the plant: no actuator saturation.
+            learner.step(&next, &reference, compensation).unwrap();
+            learner.actor() != &before
+        };
+        let mut probe = trained.clone();
+        let unbounded = probe.greedy(&state);
+        assert!(unbounded != 0.0, "the trained actor acts at x_0");
+        let clipping = 0.5 * unbounded.abs();
+        assert!(moved(false, 10.0), "an unclipped sample updates the actor");
+        assert!(!moved(false, clipping), "a clipped one does not");
+        assert!(moved(true, clipping), "unless asked to");
     }
 
     /// The learner's bookkeeping of the live trace rows changes nothing: against a learner that
