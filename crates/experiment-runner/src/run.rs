@@ -392,12 +392,12 @@ pub fn reproduce(
     let figure_seconds = figures_start.elapsed().as_secs_f64();
     let mut ablation_results = Vec::new();
     if ablations != AblationSet::None {
-        let preset = AblationResult::preset(&analysis.summary);
-        for mut result in run_ablations(setup, ablations, options.jobs)? {
-            result.compare_with(&preset);
-            ablation_results.push(result);
+        let mut alternatives = run_ablations(setup, ablations, options.jobs)?;
+        ablation_results.push(AblationResult::preset(&analysis.summary));
+        for result in &mut alternatives {
+            result.compare_with(&ablation_results[0]);
         }
-        ablation_results.insert(0, preset);
+        ablation_results.extend(alternatives);
         write_atomic(
             &out.join("ablations.json"),
             &to_json(&ablation_results, "ablations")?,
