@@ -262,8 +262,17 @@ impl Learner {
         check_input("state", state)?;
         check_input("reference", reference)?;
         if self.state.config.reset_traces_each_trial {
-            self.state.traces.fill(0.0);
-            self.buffers.live_rows.fill(0..0);
+            // Outside its live rows a critic's trace is already `+0.0`.
+            let n_features = self.state.critics[0].n_features();
+            let traces = self.state.traces.chunks_exact_mut(n_features);
+            for ((trace, live), critic) in traces
+                .zip(&mut self.buffers.live_rows)
+                .zip(&self.state.critics)
+            {
+                let width = n_features / critic.antecedents()[0].partition.n_terms();
+                trace[live.start * width..live.end * width].fill(0.0);
+                *live = 0..0;
+            }
         }
         self.fire_at_current(state);
         let (actor_output, actor_bounded) = self.bounded_actor_output(&self.buffers.actor_now);
