@@ -315,6 +315,7 @@ impl RowPass {
     /// so the same bits), the last `width mod 4` of each row one by one.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
     fn run_avx2<const LITERAL: bool>(
         &self,
         theta: &mut [f64],
@@ -323,55 +324,64 @@ impl RowPass {
         live_rows: Range<usize>,
     ) {
         let width = now.width();
+        let features = now.row_features();
         assert!(
-            theta.len() == z.len() && live_rows.end * width <= theta.len(),
+            theta.len() == z.len()
+                && live_rows.end * width <= theta.len()
+                && features.len() == width,
             "trace or features of another critic"
         );
+        let (tp, zp) = (theta.as_mut_ptr(), z.as_mut_ptr());
         for a in live_rows {
-            let row = a * width..(a + 1) * width;
-            let (theta, z) = (&mut theta[row.clone()], &mut z[row]);
-            match now.row_factor(a) {
-                Some(mu) => self.row_avx2::<LITERAL, true>(theta, z, mu, now.row_features()),
-                None => self.row_avx2::<LITERAL, false>(theta, z, 0.0, &[]),
+            // SAFETY: `(a + 1) width ≤ live_rows.end · width ≤ theta.len() = z.len()`
+            // (asserted): the row's `width` entries lie inside `theta` and `z`, which are
+            // distinct, and the row features hold `width` entries.
+            unsafe {
+                let (t, zz) = (tp.add(a * width), zp.add(a * width));
+                match now.row_factor(a) {
+                    Some(mu) => self.row_avx2::<LITERAL, true>(t, zz, width, mu, features.as_ptr()),
+                    None => self.row_avx2::<LITERAL, false>(t, zz, width, 0.0, features.as_ptr()),
+                }
             }
         }
     }
 
-    /// One row of [`RowPass::run_avx2`].
+    /// One row of [`RowPass::run_avx2`]: `n` entries from `theta` and `z`, features `μ f_c`
+    /// (`FEATURES`) or `+0.0`.
+    ///
+    /// # Safety
+    /// `theta` and `z` point at `n` entries each, distinct, and `f` at `n` readable entries.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
     #[allow(unsafe_code)]
-    fn row_avx2<const LITERAL: bool, const FEATURES: bool>(
+    unsafe fn row_avx2<const LITERAL: bool, const FEATURES: bool>(
         &self,
-        theta: &mut [f64],
-        z: &mut [f64],
+        theta: *mut f64,
+        z: *mut f64,
+        n: usize,
         mu: f64,
-        f: &[f64],
+        f: *const f64,
     ) {
         use std::arch::x86_64::{
             _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
             _mm256_storeu_pd,
         };
-        let n = theta.len();
-        assert!(z.len() == n && (!FEATURES || f.len() == n), "row lengths");
         let (decay, step, m) = (
             _mm256_set1_pd(self.decay),
             _mm256_set1_pd(self.step),
             _mm256_set1_pd(mu),
         );
-        let (tp, zp, fp) = (theta.as_mut_ptr(), z.as_mut_ptr(), f.as_ptr());
-        for b in 0..n / 4 {
-            let i = 4 * b;
-            // SAFETY: `i + 4 ≤ n`, the length of `theta`, `z` and (with features) `f`
-            // (asserted); `theta` and `z` are distinct slices.
+        let full = n - n % 4;
+        for i in (0..full).step_by(4) {
+            // SAFETY: `i + 4 ≤ n`, inside the `n` entries the caller vouches for.
             unsafe {
                 let feature = if FEATURES {
-                    _mm256_mul_pd(m, _mm256_loadu_pd(fp.add(i)))
+                    _mm256_mul_pd(m, _mm256_loadu_pd(f.add(i)))
                 } else {
                     _mm256_setzero_pd()
                 };
-                let (t, zz) = (tp.add(i), zp.add(i));
+                let (t, zz) = (theta.add(i), z.add(i));
                 let (t4, z4) = (_mm256_loadu_pd(t), _mm256_loadu_pd(zz));
                 let (t4, z4) = if LITERAL {
                     let t4 = _mm256_add_pd(t4, _mm256_mul_pd(step, z4));
@@ -384,7 +394,19 @@ impl RowPass {
                 _mm256_storeu_pd(zz, z4);
             }
         }
-        self.row::<LITERAL, FEATURES>(theta, z, mu, f, n - n % 4);
+        for c in full..n {
+            // SAFETY: `c < n`, as above.
+            unsafe {
+                let feature = if FEATURES { mu * *f.add(c) } else { 0.0 };
+                entry::<LITERAL>(
+                    self.decay,
+                    self.step,
+                    &mut *theta.add(c),
+                    &mut *z.add(c),
+                    feature,
+                );
+            }
+        }
     }
 }
 
