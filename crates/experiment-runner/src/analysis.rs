@@ -691,17 +691,25 @@ fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
     let none_finished = n_finished == 0;
     let monotonic = &summary.monotonicity;
     let n_changes = summary.windows.len().saturating_sub(1);
+    // One window has no change to judge: the claim needs two.
     let monotonic_claim = Claim {
         id: "monotonic".to_owned(),
         statement: "the mean improvement over PD grows monotonically".to_owned(),
-        held: !none_finished && monotonic.significant_decreases == 0,
-        evidence: format!(
-            "{} of {n_changes} consecutive {window}-trial windows decrease in mean improvement, {} significantly \
-             (95 % paired interval below zero); largest decrease {} reward/trial",
-            monotonic.decreases,
-            monotonic.significant_decreases,
-            show(monotonic.largest_decrease)
-        ),
+        held: !none_finished && n_changes > 0 && monotonic.significant_decreases == 0,
+        evidence: if n_changes == 0 {
+            format!(
+                "not assessable: {} {window}-trial window(s), no change between windows",
+                summary.windows.len()
+            )
+        } else {
+            format!(
+                "{} of {n_changes} consecutive {window}-trial windows decrease in mean improvement, {} significantly \
+                 (95 % paired interval below zero); largest decrease {} reward/trial",
+                monotonic.decreases,
+                monotonic.significant_decreases,
+                show(monotonic.largest_decrease)
+            )
+        },
     };
     let never_below = Claim {
         id: "never_below_pd".to_owned(),

@@ -5,11 +5,12 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
 
+use mlac_core::Learner;
 use serde::{Deserialize, Serialize};
 
 use crate::ablation::AblationSet;
 use crate::closed_loop::{ControllerKind, trial_reward};
-use crate::experiment::learning_trial;
+use crate::experiment::learning_trial_counted;
 use crate::run::{RunOptions, reproduce};
 use crate::stats::mean;
 use crate::{NoObserver, RunnerError, Setup};
@@ -25,6 +26,10 @@ pub struct BenchReport {
     /// Median µs per learning step: PD, compensation with exploration, saturation, one plant
     /// sample and the learner's whole update (actor, model, all critics, traces).
     pub us_per_learning_step: f64,
+    /// Timed learning trials in which the learner diverged (its configuration is then not one
+    /// to time: each such trial counts only its completed samples, and the next trial starts a
+    /// fresh learner).
+    pub diverged_learning_trials: usize,
     /// Median µs per greedy step: PD, learned compensation, saturation and one plant sample.
     pub us_per_greedy_step: f64,
     /// Median µs per plant sample (RK4 with the configured substeps).
@@ -52,6 +57,67 @@ fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
+/// The timing of a run of learning trials ([`time_learning_trials`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearningTimings {
+    /// µs per completed sample of each trial that completed at least one (in trial order).
+    pub us_per_sample: Vec<f64>,
+    /// Samples completed over all trials.
+    pub samples: usize,
+    /// Wall time of all trials, s.
+    pub seconds: f64,
+    /// Trials in which the learner diverged; the trial after each starts a fresh learner.
+    pub diverged: usize,
+}
+
+/// Times `trials` learning trials of `setup` (the closed loop of Algorithm 1: PD, compensation
+/// with exploration, saturation, one plant sample and the learner's update per sample, and
+/// the trial's reward) from a learner seeded with the configuration's seed, at references
+/// spread over the configured range by the golden ratio.
+pub fn time_learning_trials(setup: &Setup, trials: usize) -> Result<LearningTimings, RunnerError> {
+    Ok(timed_learning(setup, trials)?.0)
+}
+
+/// [`time_learning_trials`], and the learner after the last trial.
+fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Learner), RunnerError> {
+    let settings = &setup.config().experiment;
+    let range = settings.reference_range;
+    let reference_of =
+        |idx: usize| range.min + (range.max - range.min) * ((idx as f64 * 0.618_034) % 1.0);
+    let mut learner = setup.learner(settings.seed)?;
+    let mut nominal = setup.pd();
+    let mut timings = LearningTimings {
+        us_per_sample: Vec::with_capacity(trials),
+        samples: 0,
+        seconds: 0.0,
+        diverged: 0,
+    };
+    for idx in 0..trials {
+        let mut samples = 0;
+        let start = Instant::now();
+        let outcome = learning_trial_counted(
+            setup,
+            &mut learner,
+            &mut nominal,
+            reference_of(idx),
+            &mut samples,
+        );
+        let seconds = start.elapsed().as_secs_f64();
+        black_box(outcome.as_ref().ok());
+        if samples > 0 {
+            timings.us_per_sample.push(seconds * 1e6 / samples as f64);
+        }
+        timings.samples += samples;
+        timings.seconds += seconds;
+        if outcome.is_err() {
+            // A diverged learner is to be discarded (`Learner::step`).
+            timings.diverged += 1;
+            learner = setup.learner(settings.seed)?;
+        }
+    }
+    Ok((timings, learner))
+}
+
 /// Times the loop with `setup` and runs its full reproduction into `scratch` (which it
 /// overwrites) with `jobs` threads.
 pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchReport, RunnerError> {
@@ -61,17 +127,7 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
     let reference_of =
         |idx: usize| range.min + (range.max - range.min) * ((idx as f64 * 0.618_034) % 1.0);
 
-    let mut learner = setup.learner(settings.seed)?;
-    let mut nominal = setup.pd();
-    let mut learning = Vec::with_capacity(TIMED_TRIALS);
-    for idx in 0..TIMED_TRIALS {
-        let start = Instant::now();
-        let reward = learning_trial(setup, &mut learner, &mut nominal, reference_of(idx));
-        learning.push(start.elapsed().as_secs_f64() * 1e6 / samples);
-        // A diverged learner still costs the same per step; the timing stays meaningful.
-        black_box(reward.ok());
-    }
-
+    let (learning, learner) = timed_learning(setup, TIMED_TRIALS)?;
     let compensator = learner.compensator();
     let mut greedy = Vec::with_capacity(TIMED_TRIALS);
     for idx in 0..TIMED_TRIALS {
@@ -109,7 +165,8 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
         &NoObserver,
     )?;
     Ok(BenchReport {
-        us_per_learning_step: median(learning),
+        us_per_learning_step: median(learning.us_per_sample),
+        diverged_learning_trials: learning.diverged,
         us_per_greedy_step: median(greedy),
         us_per_plant_step: median(plant),
         reproduce_wall_seconds: outcome.summary.wall_seconds,
@@ -124,6 +181,36 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::ExperimentConfig;
+
+    #[test]
+    fn timed_trials_count_their_completed_samples_and_restart_a_diverged_learner() {
+        let setup = Setup::new(ExperimentConfig::paper()).expect("paper setup");
+        let timings = time_learning_trials(&setup, 2).expect("timed");
+        assert_eq!(
+            (timings.diverged, timings.samples),
+            (0, 2 * setup.trial_samples())
+        );
+        assert_eq!(timings.us_per_sample.len(), 2);
+
+        let mut config = ExperimentConfig::paper();
+        config.learner.model.learning_rate = 1e6;
+        config.learner.actor.learning_rate = 1e6;
+        let setup = Setup::new(config).expect("valid, if diverging, setup");
+        let timings = time_learning_trials(&setup, 3).expect("timed");
+        // Each trial starts from a fresh learner, which diverges within the trial: only the
+        // samples before it count, and a trial that diverged before its first gives no timing.
+        assert_eq!(timings.diverged, 3);
+        assert!(timings.samples > 0 && timings.samples < 3 * setup.trial_samples());
+        assert!((1..=3).contains(&timings.us_per_sample.len()));
+        assert!(
+            timings
+                .us_per_sample
+                .iter()
+                .all(|us| us.is_finite() && *us > 0.0)
+        );
+    }
 
     #[test]
     fn median_of_odd_and_even_sets() {

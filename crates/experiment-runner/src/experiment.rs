@@ -131,6 +131,18 @@ pub(crate) fn learning_trial<C: Controller<2>>(
     nominal: &mut C,
     reference: f64,
 ) -> Result<f64, LearnerError> {
+    learning_trial_counted(setup, learner, nominal, reference, &mut 0)
+}
+
+/// [`learning_trial`], adding to `samples` each sample the learner completed (all of the
+/// trial's unless it fails).
+pub(crate) fn learning_trial_counted<C: Controller<2>>(
+    setup: &Setup,
+    learner: &mut Learner,
+    nominal: &mut C,
+    reference: f64,
+    samples: &mut usize,
+) -> Result<f64, LearnerError> {
     let arm = setup.arm();
     let integrator = setup.integrator();
     let limits = arm.input_limits();
@@ -149,6 +161,7 @@ pub(crate) fn learning_trial<C: Controller<2>>(
         reward += sample_reward(next_state[0], reference);
         compensation = learner.step(&next_state, &reference_state, input.applied_compensation)?;
         state = next_state;
+        *samples += 1;
     }
     Ok(reward)
 }

@@ -45,7 +45,7 @@ pub use analysis::{
     ActorCurves, Analysis, Claim, DivergenceSummary, GreedyFinal, LearningCurves, Monotonicity,
     StepResponseSummary, Summary, TrialInterval, WindowSummary, analyse,
 };
-pub use bench::{BenchReport, run_bench};
+pub use bench::{BenchReport, LearningTimings, run_bench, time_learning_trials};
 pub use closed_loop::{
     BaselineRow, ControllerKind, Trajectory, baselines, sample_reward, simulate, trial_reward,
 };

@@ -616,6 +616,13 @@ fn run_bench_command(args: BenchArgs) -> Result<()> {
         "median per learning step:  {:8.3} µs",
         report.us_per_learning_step
     )?;
+    if report.diverged_learning_trials > 0 {
+        writeln!(
+            stdout,
+            "  (the learner diverged in {} of the timed trials: this configuration is not one to time)",
+            report.diverged_learning_trials
+        )?;
+    }
     writeln!(
         stdout,
         "median per greedy step:    {:8.3} µs",

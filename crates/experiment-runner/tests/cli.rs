@@ -792,3 +792,46 @@ fn a_killed_run_resumes_to_identical_outputs() {
         stderr(&refused)
     );
 }
+
+/// `mlac bench --json` prints the four timings (positive and finite) with the
+/// reproduction's size, and counts the timed trials in which the learner diverged.
+#[test]
+fn bench_json_prints_the_timings_and_the_diverged_trials() {
+    let dir = fresh_dir("bench-json");
+    let run = |config: &ExperimentConfig| {
+        let path = write_config(&dir, "config.json", config);
+        let output = mlac(&[
+            "bench",
+            "--json",
+            "--config",
+            path.to_str().unwrap(),
+            "--jobs",
+            "1",
+        ]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        serde_json::from_slice::<serde_json::Value>(&output.stdout).unwrap()
+    };
+    let report = run(&small_config(1, 5));
+    for field in [
+        "us_per_learning_step",
+        "us_per_greedy_step",
+        "us_per_plant_step",
+        "reproduce_wall_seconds",
+    ] {
+        let value = report[field].as_f64().unwrap_or(f64::NAN);
+        assert!(value.is_finite() && value > 0.0, "{field}: {value}");
+    }
+    assert_eq!(report["diverged_learning_trials"], 0);
+    assert_eq!(
+        (report["experiments"].as_u64(), report["trials"].as_u64()),
+        (Some(1), Some(5))
+    );
+
+    let mut diverging = small_config(1, 5);
+    diverging.learner.model.learning_rate = 1e6;
+    diverging.learner.actor.learning_rate = 1e6;
+    let report = run(&diverging);
+    assert!(report["diverged_learning_trials"].as_u64().unwrap_or(0) > 0);
+    let us = report["us_per_learning_step"].as_f64().unwrap_or(f64::NAN);
+    assert!(us.is_finite() && us > 0.0, "{us}");
+}

@@ -259,6 +259,27 @@ fn analysis_keeps_finished_experiments_when_one_diverged() {
     assert_eq!(analysis.actor.learned.len(), 2);
 }
 
+/// With as many trials as one analysis window there is no change between windows to judge:
+/// the monotonicity claim is not assessable, so not held.
+#[test]
+fn one_analysis_window_leaves_monotonicity_unassessed() {
+    let mut config = small_config(1, 5);
+    config.experiment.analysis_window = 5;
+    let setup = Setup::new(config).unwrap();
+    let record = experiment_runner::run_experiment(&setup, 0, &NoObserver)
+        .unwrap()
+        .record;
+    let summary = analyse(&setup, &[record]).unwrap().summary;
+    assert_eq!(summary.windows.len(), 1);
+    let monotonic = summary.claims.iter().find(|c| c.id == "monotonic").unwrap();
+    assert!(!monotonic.held);
+    assert!(
+        monotonic.evidence.starts_with("not assessable"),
+        "{}",
+        monotonic.evidence
+    );
+}
+
 #[test]
 fn ablations_measure_each_deviation_on_the_same_seeds() {
     let setup = Setup::new(small_config(EXPERIMENTS, TRIALS)).unwrap();

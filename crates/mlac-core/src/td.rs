@@ -224,7 +224,11 @@ impl TdLambda {
         );
         assert!(
             trace.len() == n
-                && transition.live_rows.end * width <= n
+                && transition
+                    .live_rows
+                    .end
+                    .checked_mul(width)
+                    .is_some_and(|end| end <= n)
                 && transition.next.width() == width,
             "trace or features of another critic"
         );
@@ -327,14 +331,17 @@ impl RowPass {
         let features = now.row_features();
         assert!(
             theta.len() == z.len()
-                && live_rows.end * width <= theta.len()
+                && live_rows
+                    .end
+                    .checked_mul(width)
+                    .is_some_and(|end| end <= theta.len())
                 && features.len() == width,
             "trace or features of another critic"
         );
         let (tp, zp) = (theta.as_mut_ptr(), z.as_mut_ptr());
         for a in live_rows {
             // SAFETY: `(a + 1) width ≤ live_rows.end · width ≤ theta.len() = z.len()`
-            // (asserted): the row's `width` entries lie inside `theta` and `z`, which are
+            // (asserted, the product without overflow): the row's `width` entries lie inside `theta` and `z`, which are
             // distinct, and the row features hold `width` entries.
             unsafe {
                 let (t, zz) = (tp.add(a * width), zp.add(a * width));
