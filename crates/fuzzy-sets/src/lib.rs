@@ -55,4 +55,6 @@ mod rule_base;
 pub use error::FuzzyError;
 pub use membership::Membership;
 pub use partition::Partition;
-pub use rule_base::{Antecedent, Consequent, Firing, MAX_RULES, PairFiring, Regressor, RuleBase};
+pub use rule_base::{
+    Antecedent, Consequent, Firing, MAX_PARAMS, MAX_RULES, PairFiring, Regressor, RuleBase,
+};

@@ -11,10 +11,15 @@ use crate::FuzzyError;
 /// terms are piecewise linear; at a breakpoint [`Membership::derivative`] returns the right
 /// derivative.
 ///
-/// Variants are plain data; [`Membership::validate`] (called by every constructor and by
-/// [`crate::Partition`]) checks them.
+/// Variants are plain data; [`Membership::validate`] (called by every constructor, by
+/// [`crate::Partition`] and when a term is deserialised) checks them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    try_from = "MembershipData"
+)]
 pub enum Membership {
     /// `exp(-(x - center)² / (2 width))`.
     Gaussian {
@@ -45,6 +50,52 @@ pub enum Membership {
         /// End of the support.
         right: f64,
     },
+}
+
+/// The serialised form of [`Membership`], checked by [`Membership::validate`] on the way in.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum MembershipData {
+    Gaussian {
+        center: f64,
+        width: f64,
+    },
+    Triangular {
+        left: f64,
+        peak: f64,
+        right: f64,
+    },
+    Trapezoidal {
+        left: f64,
+        left_top: f64,
+        right_top: f64,
+        right: f64,
+    },
+}
+
+impl TryFrom<MembershipData> for Membership {
+    type Error = FuzzyError;
+    fn try_from(data: MembershipData) -> Result<Self, FuzzyError> {
+        let term = match data {
+            MembershipData::Gaussian { center, width } => Self::Gaussian { center, width },
+            MembershipData::Triangular { left, peak, right } => {
+                Self::Triangular { left, peak, right }
+            }
+            MembershipData::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            } => Self::Trapezoidal {
+                left,
+                left_top,
+                right_top,
+                right,
+            },
+        };
+        term.validate()?;
+        Ok(term)
+    }
 }
 
 impl Membership {
@@ -79,12 +130,14 @@ impl Membership {
         Ok(term)
     }
 
-    /// Checks finiteness, a positive width and ordered breakpoints.
+    /// Checks finiteness, a positive width with a finite reciprocal and ordered breakpoints.
     pub fn validate(&self) -> Result<(), FuzzyError> {
         match *self {
             Self::Gaussian { center, width } => {
                 finite("gaussian center", center)?;
-                if width.is_finite() && width > 0.0 {
+                // A width below about 5.6e-309 has an infinite reciprocal, which the
+                // partitions' slopes and log-degrees use.
+                if width.is_finite() && width > 0.0 && (1.0 / width).is_finite() {
                     Ok(())
                 } else {
                     Err(FuzzyError::InvalidWidth(width))

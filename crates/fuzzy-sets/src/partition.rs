@@ -692,7 +692,7 @@ fn equidistant(min: f64, max: f64, n: usize) -> Result<impl Iterator<Item = f64>
     if n == 0 {
         return Err(FuzzyError::NoTerms);
     }
-    if !(min.is_finite() && max.is_finite() && min < max) {
+    if !(min.is_finite() && max.is_finite() && min < max && (max - min).is_finite()) {
         return Err(FuzzyError::InvalidInterval { min, max });
     }
     let step = if n > 1 {
@@ -789,6 +789,14 @@ mod tests {
         assert_eq!(
             Partition::gaussian_equidistant(2.0, 1.0, 3, 0.1),
             Err(FuzzyError::InvalidInterval { min: 2.0, max: 1.0 })
+        );
+        // Finite ends whose distance overflows.
+        assert_eq!(
+            Partition::triangular_equidistant(-1e308, 1e308, 3),
+            Err(FuzzyError::InvalidInterval {
+                min: -1e308,
+                max: 1e308
+            })
         );
         assert_eq!(
             Partition::gaussian_equidistant(0.0, 1.0, 3, -0.1),

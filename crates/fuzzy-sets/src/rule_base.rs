@@ -16,6 +16,11 @@ const FAST_PATH_LIMIT: usize = 8;
 /// Most rules a grid may have (the product of the partitions' sizes).
 pub const MAX_RULES: usize = 1 << 22;
 
+/// Most parameters a rule base may have (rules × outputs × regressor entries): 512 MiB of
+/// `f64`, so that a structure read from a file fails with an error rather than aborting the
+/// process on an allocation it cannot make.
+pub const MAX_PARAMS: usize = 1 << 26;
+
 /// One antecedent variable: which entry of the input vector it reads, and its terms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -117,6 +122,9 @@ pub struct Firing {
     /// before the first firing), so that [`RuleBase::fire_sharing`] can tell a reusable one.
     inputs: Vec<f64>,
     tolerance: f64,
+    /// The number of terms of each antecedent of the rule base the buffer was made for (with
+    /// the regressor's length, the shape the rule base checks).
+    term_counts: Vec<usize>,
 }
 
 impl Firing {
@@ -140,8 +148,8 @@ impl RuleBase {
     /// A rule base over `n_inputs` inputs with all parameters zero.
     ///
     /// Errors: no antecedent or no output, an antecedent or regressor index `≥ n_inputs`, one
-    /// input in two antecedents, a non-finite regressor scale, more than [`MAX_RULES`] rules, a
-    /// number of parameters that overflows `usize`.
+    /// input in two antecedents, a non-finite regressor scale, more than [`MAX_RULES`] rules or
+    /// more than [`MAX_PARAMS`] parameters.
     pub fn new(
         n_inputs: usize,
         antecedents: Vec<Antecedent>,
@@ -281,7 +289,28 @@ impl RuleBase {
             regressor: vec![0.0; self.regressor_len()],
             inputs: vec![f64::NAN; n_antecedents],
             tolerance: f64::NAN,
+            term_counts: self
+                .antecedents
+                .iter()
+                .map(|a| a.partition.n_terms())
+                .collect(),
         }
+    }
+
+    /// Panics unless `firing` was made for a rule base of this shape (the terms of each
+    /// antecedent, the regressor's length).
+    #[inline]
+    fn check_firing(&self, firing: &Firing) {
+        assert!(
+            firing.regressor.len() == self.regressor_len()
+                && firing.term_counts.len() == self.antecedents.len()
+                && firing
+                    .term_counts
+                    .iter()
+                    .zip(&self.antecedents)
+                    .all(|(&n, a)| n == a.partition.n_terms()),
+            "firing buffer of another rule base"
+        );
     }
 
     /// Computes the degrees of fulfilment of every rule at `x`, their derivatives and the
@@ -317,11 +346,7 @@ impl RuleBase {
         shared: Option<(usize, &RuleBase, &Firing)>,
     ) {
         assert_eq!(x.len(), self.n_inputs, "input length");
-        assert!(
-            firing.degrees.len() == self.n_terms_total
-                && firing.inputs.len() == self.antecedents.len(),
-            "firing buffer of another rule base"
-        );
+        self.check_firing(firing);
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let z = x[antecedent.input];
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();
@@ -506,6 +531,7 @@ impl RuleBase {
     /// [`RuleBase::jacobian`]); cheaper than calling both.
     #[inline]
     pub fn output_and_jacobian(&self, firing: &Firing, y: &mut [f64], jac: &mut [f64]) {
+        self.check_firing(firing);
         assert_eq!(y.len(), self.n_outputs, "output length");
         self.jacobian_checked(jac);
         if self.fast_path() {
@@ -529,6 +555,7 @@ impl RuleBase {
     /// Output `y = Σ_i ω_i β_iᵀ [r; 1]` (length `m`) from the last `fire`.
     #[inline]
     pub fn output(&self, firing: &Firing, y: &mut [f64]) {
+        self.check_firing(firing);
         assert_eq!(y.len(), self.n_outputs, "output length");
         self.accumulate(firing, y, None);
     }
@@ -743,6 +770,7 @@ impl RuleBase {
     /// `out += scale · φ`, with the features `φ[i P + r] = ω_i r_r` shared by all outputs:
     /// `∂y_o/∂θ[(i m + o) P + r] = φ[i P + r]`. For one output the features are `∂y/∂θ`.
     pub fn add_features(&self, firing: &Firing, scale: f64, out: &mut [f64]) {
+        self.check_firing(firing);
         assert_eq!(out.len(), self.n_features(), "feature length");
         // The features are the parameter gradient of a one-output rule base.
         add_param_gradient(firing, 1, self.regressor_len(), &[1.0], scale, out);
@@ -751,6 +779,7 @@ impl RuleBase {
     /// `grad = Σ_o w_o ∂y_o/∂θ` (a vector–Jacobian product; `w = [1]` for one output gives
     /// `∂y/∂θ`). `grad` has length [`RuleBase::n_params`].
     pub fn param_gradient(&self, firing: &Firing, output_weights: &[f64], grad: &mut [f64]) {
+        self.check_firing(firing);
         assert_eq!(grad.len(), self.params.len(), "gradient length");
         grad.fill(0.0);
         add_param_gradient(
@@ -767,6 +796,7 @@ impl RuleBase {
     /// are of this form).
     #[inline]
     pub fn update_params(&mut self, firing: &Firing, output_weights: &[f64], step: f64) {
+        self.check_firing(firing);
         add_param_gradient(
             firing,
             self.n_outputs,
@@ -787,6 +817,7 @@ impl RuleBase {
         trace: &mut [f64],
         step: f64,
     ) {
+        self.check_firing(firing);
         assert_eq!(self.n_outputs, 1, "one output");
         assert_eq!(trace.len(), self.params.len(), "trace length");
         match self.regressor_len() {
@@ -815,12 +846,14 @@ impl RuleBase {
     /// Jacobian `∂y/∂x` (row-major `m × n_inputs`), exact: the consequent slopes plus the
     /// derivative of the normalised degrees `ω_i` with respect to the antecedent inputs.
     pub fn jacobian(&self, firing: &Firing, jac: &mut [f64]) {
+        self.check_firing(firing);
         self.jacobian_dispatch(firing, JacobianParts::Full, jac);
     }
 
     /// The consequent part of `∂y/∂x` alone, `Σ_i ω_i ∂(β_iᵀ[r; 1])/∂x`; it omits the
     /// derivative of the degrees of fulfilment and is exact only where they are constant.
     pub fn consequent_jacobian(&self, firing: &Firing, jac: &mut [f64]) {
+        self.check_firing(firing);
         self.jacobian_dispatch(firing, JacobianParts::ConsequentOnly, jac);
     }
 
@@ -1076,8 +1109,9 @@ fn check_structure(
     let n_params = n_rules
         .checked_mul(n_outputs)
         .and_then(|n| n.checked_mul(regressor_len(consequent)))
+        .filter(|&n| n <= MAX_PARAMS)
         .ok_or(FuzzyError::BadStructure(
-            "the number of parameters overflows usize",
+            "the rule base has more parameters than MAX_PARAMS",
         ))?;
     Ok((n_rules, n_params))
 }

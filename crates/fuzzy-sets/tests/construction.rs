@@ -36,7 +36,16 @@ fn no_terms() {
 
 #[test]
 fn invalid_width() {
-    for width in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+    for width in [
+        0.0,
+        -0.0,
+        -1.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e-309,
+        5e-324,
+    ] {
         let is_it = |r: Result<_, FuzzyError>| matches!(r, Err(FuzzyError::InvalidWidth(w)) if w.to_bits() == width.to_bits());
         assert!(
             is_it(Membership::gaussian(0.0, width).map(|_| ())),
@@ -224,18 +233,21 @@ fn bad_structure() {
         ))
     );
     // The parameter count K m P overflows usize: an error, not an overflow panic (debug) or a
-    // wrapped count (release).
-    assert_eq!(
-        RuleBase::new(
-            1,
-            vec![antecedent(0, 4)],
-            Consequent::Singleton,
-            usize::MAX / 2
-        ),
-        Err(FuzzyError::BadStructure(
-            "the number of parameters overflows usize"
-        ))
-    );
+    // wrapped count (release); nor may a count that fits abort on its allocation.
+    for n_outputs in [
+        usize::MAX / 2,
+        usize::MAX / 64,
+        fuzzy_sets::MAX_PARAMS / 4 + 1,
+    ] {
+        assert_eq!(
+            RuleBase::new(1, vec![antecedent(0, 4)], Consequent::Singleton, n_outputs),
+            Err(FuzzyError::BadStructure(
+                "the rule base has more parameters than MAX_PARAMS"
+            )),
+            "{n_outputs}"
+        );
+    }
+    assert!(RuleBase::new(1, vec![antecedent(0, 4)], Consequent::Singleton, 4).is_ok());
 }
 
 #[test]
@@ -290,7 +302,7 @@ fn error_text_is_lowercase_without_a_trailing_period() {
     }
     assert_eq!(
         FuzzyError::InvalidInterval { min: 1.0, max: 0.0 }.to_string(),
-        "interval [1, 0] must have finite ends with min < max"
+        "interval [1, 0] must have finite ends with min < max and a finite length"
     );
     assert_eq!(
         FuzzyError::InputOutOfRange {
@@ -301,4 +313,66 @@ fn error_text_is_lowercase_without_a_trailing_period() {
         .to_string(),
         "regressor index 3 is out of range for 2 inputs"
     );
+}
+
+/// A `Firing` made for a rule base of another shape is refused by every method that reads
+/// one (the type's documented panic), not read as if it fitted: another regressor length, or
+/// the same terms split differently between the antecedents.
+#[test]
+fn a_firing_of_another_shape_panics_instead_of_giving_wrong_numbers() {
+    let singleton = RuleBase::new(1, vec![antecedent(0, 3)], Consequent::Singleton, 1).unwrap();
+    let sugeno = RuleBase::new(
+        1,
+        vec![antecedent(0, 3)],
+        takagi_sugeno(vec![Regressor {
+            input: 0,
+            scale: 1.0,
+        }]),
+        1,
+    )
+    .unwrap();
+    let grid = |a, b| {
+        RuleBase::new(
+            2,
+            vec![antecedent(0, a), antecedent(1, b)],
+            Consequent::Singleton,
+            1,
+        )
+        .unwrap()
+    };
+    let (six_two, two_six) = (grid(6, 2), grid(2, 6));
+    let mut foreign = sugeno.new_firing();
+    sugeno.fire(&[0.5], &mut foreign);
+    let mut swapped = two_six.new_firing();
+    two_six.fire(&[0.5, -0.5], &mut swapped);
+    let refused = |rule_base: &RuleBase, firing: &fuzzy_sets::Firing, n_inputs: usize| {
+        let message = |result: std::thread::Result<()>| {
+            let payload = result.expect_err("must panic");
+            payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default()
+        };
+        let n_params = rule_base.n_params();
+        let calls: Vec<Box<dyn Fn()>> = vec![
+            Box::new(|| rule_base.output(firing, &mut [0.0])),
+            Box::new(|| {
+                rule_base.output_and_jacobian(firing, &mut [0.0], &mut vec![0.0; n_inputs])
+            }),
+            Box::new(|| rule_base.jacobian(firing, &mut vec![0.0; n_inputs])),
+            Box::new(|| rule_base.param_gradient(firing, &[1.0], &mut vec![0.0; n_params])),
+            Box::new(|| rule_base.add_features(firing, 1.0, &mut vec![0.0; n_params])),
+            Box::new(|| rule_base.clone().update_params(firing, &[1.0], 0.1)),
+        ];
+        for call in calls {
+            let text = message(std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)));
+            assert!(
+                text.contains("firing buffer of another rule base"),
+                "{text}"
+            );
+        }
+    };
+    refused(&singleton, &foreign, 1);
+    refused(&six_two, &swapped, 2);
 }

@@ -823,6 +823,46 @@ proptest! {
         })?;
     }
 
+    /// (g') The features of the pair evaluation, `∂W/∂θ` (what the TD(λ) pass uses), against
+    /// central differences of `pair_output` on the parameters (all, or a random sample of
+    /// [`PARAMS_CHECKED`]), at any pruning tolerance: at a fixed input the kept terms do not
+    /// depend on θ, so `W` is linear in θ there.
+    #[test]
+    fn grad_pair_features_match_differences(
+        rule_base in pair_rule_base(),
+        places in places(),
+        tolerance in pruning_tolerance(),
+        sample in prop::collection::vec(any::<prop::sample::Index>(), PARAMS_CHECKED),
+    ) {
+        let x = smooth_inputs!(rule_base, places);
+        let firing = fire_pair(&rule_base, &x, tolerance);
+        let y = rule_base.pair_output(&firing);
+        let y_size = y.abs() + output_scales(&rule_base, &x).0[0];
+        let n_params = rule_base.n_params();
+        let indices: Vec<usize> = if n_params <= PARAMS_CHECKED {
+            (0..n_params).collect()
+        } else {
+            sample.iter().map(|s| s.index(n_params)).collect()
+        };
+        let mut shifted = rule_base.clone();
+        for k in indices {
+            let theta = rule_base.params()[k];
+            let h = theta.abs().max(1.0);
+            let mut at = |value: f64| {
+                shifted.params_mut()[k] = value;
+                shifted.pair_output(&firing)
+            };
+            let fd = (at(theta + h) - at(theta - h)) / (2.0 * h);
+            shifted.params_mut()[k] = theta;
+            let analytic = firing.features()[k];
+            let tolerance = 1e-9 * fd.abs() + 1e-13 * y_size / h;
+            prop_assert!(
+                (analytic - fd).abs() <= tolerance,
+                "θ[{}]: features {:e}, differences {:e}, tolerance {:e}", k, analytic, fd, tolerance
+            );
+        }
+    }
+
     /// (h) Output, both Jacobians and the features of the pair evaluation equal those of the
     /// grid evaluation at the same pruning tolerance, up to the summation order.
     #[test]

@@ -21,7 +21,11 @@ fn finite() -> impl Strategy<Value = f64> {
 /// Any valid membership function with arbitrary finite breakpoints, centre and width.
 fn membership() -> impl Strategy<Value = Membership> {
     prop_oneof![
-        (finite(), finite().prop_filter("positive", |w| *w > 0.0))
+        (
+            finite(),
+            finite().prop_filter("positive, finite 1/width", |w| *w > 0.0
+                && (1.0 / w).is_finite())
+        )
             .prop_map(|(center, width)| Membership::Gaussian { center, width }),
         prop::array::uniform3(finite())
             .prop_filter("non-empty support", |p| p.iter().any(|v| *v != p[0]))
@@ -265,12 +269,12 @@ fn invalid_documents_name_the_problem() {
         (
             "zero width",
             with("/antecedents/0/partition/1/width", json!(0.0)),
-            "gaussian width s2 must be positive and finite, got 0",
+            "gaussian width s2 must be positive and finite with a finite 1/s2, got 0",
         ),
         (
             "negative width",
             with("/antecedents/0/partition/0/width", json!(-0.5)),
-            "gaussian width s2 must be positive and finite, got -0.5",
+            "gaussian width s2 must be positive and finite with a finite 1/s2, got -0.5",
         ),
         (
             "unordered breakpoints",
@@ -290,7 +294,7 @@ fn invalid_documents_name_the_problem() {
         (
             "a parameter count that overflows",
             with("/n_outputs", json!(1u64 << 62)),
-            "the number of parameters overflows usize",
+            "the rule base has more parameters than MAX_PARAMS",
         ),
         (
             "unknown top-level field",
@@ -380,4 +384,37 @@ fn out_of_range_numbers_are_refused() {
         .replace("\"center\":-1.0", "\"center\":-1e400");
     let error = serde_json::from_str::<RuleBase>(&text).unwrap_err();
     assert!(error.to_string().contains("number out of range"), "{error}");
+}
+
+/// A membership function read on its own is checked as its constructors check it.
+#[test]
+fn a_loaded_membership_function_is_validated() {
+    for (document, expected) in [
+        (
+            json!({"kind": "gaussian", "center": 0.0, "width": -1.0}),
+            "gaussian width s2 must be positive",
+        ),
+        (
+            json!({"kind": "gaussian", "center": 0.0, "width": 1e-309}),
+            "gaussian width s2 must be positive",
+        ),
+        (
+            json!({"kind": "triangular", "left": 3.0, "peak": 2.0, "right": 1.0}),
+            "breakpoints must satisfy left <= peak <= right",
+        ),
+        (
+            json!({"kind": "trapezoidal", "left": 0.0, "left_top": 2.0, "right_top": 1.0, "right": 3.0}),
+            "breakpoints must satisfy left <= left_top <= right_top <= right",
+        ),
+        (
+            json!({"kind": "gaussian", "center": 0.0, "width": 1.0, "extra": 1}),
+            "unknown field `extra`",
+        ),
+    ] {
+        let error = serde_json::from_value::<Membership>(document.clone()).unwrap_err();
+        assert!(error.to_string().contains(expected), "{document}: {error}");
+    }
+    let term: Membership =
+        serde_json::from_value(json!({"kind": "gaussian", "center": 0.5, "width": 0.1})).unwrap();
+    assert_eq!(term, Membership::gaussian(0.5, 0.1).unwrap());
 }

@@ -333,6 +333,15 @@ impl PartitionConfig {
                 format!("must be greater than min ({}), got {}", self.min, self.max),
             ));
         }
+        if !(self.max - self.min).is_finite() {
+            return Err(LearnerError::config(
+                format!("{path}.max"),
+                format!(
+                    "must lie a finite distance above min ({}), got {}",
+                    self.min, self.max
+                ),
+            ));
+        }
         if self.n_terms == 0 {
             return Err(LearnerError::config(
                 format!("{path}.n_terms"),
@@ -348,7 +357,14 @@ impl PartitionConfig {
                 ),
             ));
         }
-        positive(&format!("{path}.width"), self.width)
+        positive(&format!("{path}.width"), self.width)?;
+        if !(1.0 / self.width).is_finite() {
+            return Err(LearnerError::config(
+                format!("{path}.width"),
+                format!("must have a finite reciprocal, got {}", self.width),
+            ));
+        }
+        Ok(())
     }
 
     /// Half the length of the domain: the scale of this variable under [`RegressorScaling::Domain`].
@@ -423,6 +439,7 @@ mod tests {
             ),
             (|c| c.actor.learning_rate = 0.0, "actor.learning_rate"),
             (|c| c.model.phi.width = -1.0, "model.phi.width"),
+            (|c| c.critic.phi.width = 1e-309, "critic.phi.width"),
             (
                 |c| c.critic.phi_dot.max = c.critic.phi_dot.min,
                 "critic.phi_dot.max",

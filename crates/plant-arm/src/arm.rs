@@ -54,7 +54,9 @@ impl ArmParams {
     /// [`PlantError::NotPositiveFinite`] for `inertia`, `length`,
     /// `torque_constant`, `resistance` or `voltage_limit`;
     /// [`PlantError::NotNonNegativeFinite`] for `mass` or `damping`;
-    /// [`PlantError::NotFinite`] for `gravity`.
+    /// [`PlantError::NotFinite`] for `gravity`; [`PlantError::DerivedNotFinite`] if the
+    /// fields are valid one by one but a coefficient of eq. (11) (`M g l`, `K/R`,
+    /// `b + K^2/R`, each divided by `J`) overflows.
     pub fn validate(&self) -> Result<(), PlantError> {
         positive_finite("inertia", self.inertia)?;
         non_negative_finite("mass", self.mass)?;
@@ -64,6 +66,30 @@ impl ArmParams {
         positive_finite("torque_constant", self.torque_constant)?;
         positive_finite("resistance", self.resistance)?;
         positive_finite("voltage_limit", self.voltage_limit)?;
+        let motor_gain = self.torque_constant / self.resistance;
+        let gravity_amplitude = self.mass * self.gravity * self.length;
+        let friction = self.damping + self.torque_constant * motor_gain;
+        for (quantity, value) in [
+            ("mass * gravity * length", gravity_amplitude),
+            ("torque_constant / resistance", motor_gain),
+            ("damping + torque_constant^2 / resistance", friction),
+            (
+                "mass * gravity * length / inertia",
+                gravity_amplitude / self.inertia,
+            ),
+            (
+                "(torque_constant / resistance) / inertia",
+                motor_gain / self.inertia,
+            ),
+            (
+                "(damping + torque_constant^2 / resistance) / inertia",
+                friction / self.inertia,
+            ),
+        ] {
+            if !value.is_finite() {
+                return Err(PlantError::DerivedNotFinite { quantity, value });
+            }
+        }
         Ok(())
     }
 }
@@ -271,6 +297,25 @@ mod tests {
                 field: "inertia",
                 value
             }) if value.is_nan()
+        ));
+        // Valid fields whose combination overflows.
+        let mut strong = ArmParams::paper();
+        (strong.torque_constant, strong.resistance) = (1e200, 1e-200);
+        assert_eq!(
+            Arm::new(strong),
+            Err(PlantError::DerivedNotFinite {
+                quantity: "torque_constant / resistance",
+                value: f64::INFINITY
+            })
+        );
+        let mut light = ArmParams::paper();
+        light.inertia = 1e-310;
+        assert!(matches!(
+            Arm::new(light),
+            Err(PlantError::DerivedNotFinite {
+                quantity: "mass * gravity * length / inertia",
+                ..
+            })
         ));
         let mut massless = ArmParams::paper();
         massless.mass = 0.0;

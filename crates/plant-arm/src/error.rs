@@ -31,6 +31,17 @@ pub enum PlantError {
         /// The rejected value.
         value: f64,
     },
+    /// Valid parameters whose combination overflows: a coefficient of eq. (11) the arm
+    /// derives from them is not finite.
+    #[error(
+        "{quantity}: the parameters give {value}, which is not finite (they combine out of range)"
+    )]
+    DerivedNotFinite {
+        /// The derived coefficient, e.g. `torque_constant / resistance`.
+        quantity: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The integrator was asked for zero substeps per sample.
     #[error("substeps: must be at least 1, got {value}")]
     ZeroSubsteps {

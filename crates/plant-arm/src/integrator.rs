@@ -26,12 +26,15 @@ impl Rk4 {
     ///
     /// # Errors
     /// [`PlantError::NotPositiveFinite`] naming `sample_period` if it is not
-    /// positive and finite; [`PlantError::ZeroSubsteps`] if `substeps == 0`.
+    /// positive and finite, or `sample_period / substeps` if the step rounds to
+    /// zero; [`PlantError::ZeroSubsteps`] if `substeps == 0`.
     pub fn new(sample_period: f64, substeps: usize) -> Result<Self, PlantError> {
         positive_finite("sample_period", sample_period)?;
         if substeps == 0 {
             return Err(PlantError::ZeroSubsteps { value: substeps });
         }
+        // A period of a few subnormals split in substeps can round to a step of zero.
+        positive_finite("sample_period / substeps", sample_period / substeps as f64)?;
         Ok(Self::from_checked(sample_period, substeps))
     }
 
@@ -161,6 +164,13 @@ mod tests {
         assert_eq!(
             Rk4::new(0.03, 0),
             Err(PlantError::ZeroSubsteps { value: 0 })
+        );
+        assert_eq!(
+            Rk4::new(5e-324, 2),
+            Err(PlantError::NotPositiveFinite {
+                field: "sample_period / substeps",
+                value: 0.0
+            })
         );
         let rk4 = Rk4::new(0.03, 7).expect("valid arguments");
         assert_eq!((rk4.sample_period(), rk4.substeps()), (0.03, 7));
