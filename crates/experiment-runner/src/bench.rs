@@ -57,6 +57,12 @@ fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
+/// The reference of timed trial `idx`: spread over the configured range by the golden ratio.
+fn timed_reference(setup: &Setup, idx: usize) -> f64 {
+    let range = setup.config().experiment.reference_range;
+    range.min + (range.max - range.min) * ((idx as f64 * 0.618_034) % 1.0)
+}
+
 /// The timing of a run of learning trials ([`time_learning_trials`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearningTimings {
@@ -81,9 +87,6 @@ pub fn time_learning_trials(setup: &Setup, trials: usize) -> Result<LearningTimi
 /// [`time_learning_trials`], and the learner after the last trial.
 fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Learner), RunnerError> {
     let settings = &setup.config().experiment;
-    let range = settings.reference_range;
-    let reference_of =
-        |idx: usize| range.min + (range.max - range.min) * ((idx as f64 * 0.618_034) % 1.0);
     let mut learner = setup.learner(settings.seed)?;
     let mut nominal = setup.pd();
     let mut timings = LearningTimings {
@@ -99,7 +102,7 @@ fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Lear
             setup,
             &mut learner,
             &mut nominal,
-            reference_of(idx),
+            timed_reference(setup, idx),
             &mut samples,
         );
         let seconds = start.elapsed().as_secs_f64();
@@ -123,9 +126,6 @@ fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Lear
 pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchReport, RunnerError> {
     let samples = setup.trial_samples() as f64;
     let settings = &setup.config().experiment;
-    let range = settings.reference_range;
-    let reference_of =
-        |idx: usize| range.min + (range.max - range.min) * ((idx as f64 * 0.618_034) % 1.0);
 
     let (learning, learner) = timed_learning(setup, TIMED_TRIALS)?;
     let compensator = learner.compensator();
@@ -136,7 +136,7 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
             setup,
             ControllerKind::Mlac,
             Some(&compensator),
-            reference_of(idx),
+            timed_reference(setup, idx),
         )?);
         greedy.push(start.elapsed().as_secs_f64() * 1e6 / samples);
     }

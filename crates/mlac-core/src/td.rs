@@ -341,8 +341,8 @@ impl RowPass {
         let (tp, zp) = (theta.as_mut_ptr(), z.as_mut_ptr());
         for a in live_rows {
             // SAFETY: `(a + 1) width ≤ live_rows.end · width ≤ theta.len() = z.len()`
-            // (asserted, the product without overflow): the row's `width` entries lie inside `theta` and `z`, which are
-            // distinct, and the row features hold `width` entries.
+            // (asserted, the product without overflow): the row's `width` entries lie inside
+            // `theta` and `z`, which are distinct, and the row features hold `width` entries.
             unsafe {
                 let (t, zz) = (tp.add(a * width), zp.add(a * width));
                 match now.row_factor(a) {

@@ -66,9 +66,11 @@ impl ArmParams {
         positive_finite("torque_constant", self.torque_constant)?;
         positive_finite("resistance", self.resistance)?;
         positive_finite("voltage_limit", self.voltage_limit)?;
-        let motor_gain = self.torque_constant / self.resistance;
-        let gravity_amplitude = self.mass * self.gravity * self.length;
-        let friction = self.damping + self.torque_constant * motor_gain;
+        let Coefficients {
+            gravity_amplitude,
+            friction,
+            motor_gain,
+        } = self.coefficients();
         for (quantity, value) in [
             ("mass * gravity * length", gravity_amplitude),
             ("torque_constant / resistance", motor_gain),
@@ -91,6 +93,27 @@ impl ArmParams {
             }
         }
         Ok(())
+    }
+}
+
+/// The coefficients of eq. (11) the arm derives from its parameters.
+struct Coefficients {
+    /// M g l, N m.
+    gravity_amplitude: f64,
+    /// b + K^2/R, N m s.
+    friction: f64,
+    /// K/R, N m / V.
+    motor_gain: f64,
+}
+
+impl ArmParams {
+    fn coefficients(&self) -> Coefficients {
+        let motor_gain = self.torque_constant / self.resistance;
+        Coefficients {
+            gravity_amplitude: self.mass * self.gravity * self.length,
+            friction: self.damping + self.torque_constant * motor_gain,
+            motor_gain,
+        }
     }
 }
 
@@ -132,11 +155,15 @@ impl Arm {
 
     fn from_checked(params: ArmParams) -> Self {
         debug_assert!(params.validate().is_ok());
-        let motor_gain = params.torque_constant / params.resistance;
+        let Coefficients {
+            gravity_amplitude,
+            friction,
+            motor_gain,
+        } = params.coefficients();
         Self {
             params,
-            gravity_amplitude: params.mass * params.gravity * params.length,
-            friction: params.damping + params.torque_constant * motor_gain,
+            gravity_amplitude,
+            friction,
             motor_gain,
         }
     }
