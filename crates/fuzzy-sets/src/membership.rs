@@ -130,7 +130,8 @@ impl Membership {
         Ok(term)
     }
 
-    /// Checks finiteness, a positive width with a finite reciprocal and ordered breakpoints.
+    /// Checks finiteness, a positive width with a finite reciprocal, ordered breakpoints, and
+    /// sloped edges whose slopes are finite and non-zero (lengths with a finite reciprocal).
     pub fn validate(&self) -> Result<(), FuzzyError> {
         match *self {
             Self::Gaussian { center, width } => {
@@ -147,13 +148,18 @@ impl Membership {
                 for value in [left, peak, right] {
                     finite("triangular breakpoint", value)?;
                 }
-                if left <= peak && peak <= right && left < right {
-                    Ok(())
-                } else {
+                if !(left <= peak && peak <= right && left < right) {
                     Err(FuzzyError::BadBreakpoints {
                         expected: "left <= peak <= right, left < right",
                         got: vec![left, peak, right],
                     })
+                } else if !(sloped_edge(left, peak) && sloped_edge(peak, right)) {
+                    Err(FuzzyError::BadBreakpoints {
+                        expected: "each sloped edge of a length whose reciprocal (the slope) is finite",
+                        got: vec![left, peak, right],
+                    })
+                } else {
+                    Ok(())
                 }
             }
             Self::Trapezoidal {
@@ -165,13 +171,22 @@ impl Membership {
                 for value in [left, left_top, right_top, right] {
                     finite("trapezoidal breakpoint", value)?;
                 }
-                if left <= left_top && left_top <= right_top && right_top <= right && left < right {
-                    Ok(())
-                } else {
+                if !(left <= left_top
+                    && left_top <= right_top
+                    && right_top <= right
+                    && left < right)
+                {
                     Err(FuzzyError::BadBreakpoints {
                         expected: "left <= left_top <= right_top <= right, left < right",
                         got: vec![left, left_top, right_top, right],
                     })
+                } else if !(sloped_edge(left, left_top) && sloped_edge(right_top, right)) {
+                    Err(FuzzyError::BadBreakpoints {
+                        expected: "each sloped edge of a length whose reciprocal (the slope) is finite",
+                        got: vec![left, left_top, right_top, right],
+                    })
+                } else {
+                    Ok(())
                 }
             }
         }
@@ -249,6 +264,14 @@ fn finite(what: &'static str, value: f64) -> Result<(), FuzzyError> {
     } else {
         Err(FuzzyError::NonFinite { what, value })
     }
+}
+
+/// Whether the edge from `a` to `b ≥ a` is vertical (`a == b`, a shoulder) or has a length
+/// with a finite reciprocal: neither overflowing (the slope would vanish) nor so short that
+/// the slope overflows.
+fn sloped_edge(a: f64, b: f64) -> bool {
+    let length = b - a;
+    a == b || (length.is_finite() && (1.0 / length).is_finite())
 }
 
 fn trapezoid(x: f64, left: f64, left_top: f64, right_top: f64, right: f64) -> f64 {

@@ -165,6 +165,37 @@ fn bad_breakpoints() {
         }]),
         Err(FuzzyError::BadBreakpoints { .. })
     ));
+    // Ordered breakpoints whose sloped edges have an overflowing slope (a subnormal length) or
+    // a vanishing one (a length that overflows); vertical edges (shoulders) stay valid.
+    let steep = "each sloped edge of a length whose reciprocal (the slope) is finite";
+    assert_eq!(
+        Membership::triangular(0.0, 5e-324, 1.0),
+        Err(FuzzyError::BadBreakpoints {
+            expected: steep,
+            got: vec![0.0, 5e-324, 1.0],
+        })
+    );
+    assert_eq!(
+        Membership::trapezoidal(-1e308, 1e308, 1e308, 1e308),
+        Err(FuzzyError::BadBreakpoints {
+            expected: steep,
+            got: vec![-1e308, 1e308, 1e308, 1e308],
+        })
+    );
+    assert!(Membership::triangular(0.0, 0.0, 1.0).is_ok());
+    assert!(Membership::trapezoidal(0.0, 1.0, 2.0, 2.0).is_ok());
+    for (term, x) in [
+        (Membership::triangular(0.0, 1e-300, 1.0).unwrap(), 0.0),
+        (
+            Membership::trapezoidal(-1e300, 0.0, 1.0, 1e300).unwrap(),
+            -1e300,
+        ),
+    ] {
+        assert!(
+            term.value(x).is_finite() && term.derivative(x).is_finite(),
+            "{term:?}"
+        );
+    }
 }
 
 #[test]

@@ -36,7 +36,8 @@ fn membership() -> impl Strategy<Value = Membership> {
                     peak: p[1],
                     right: p[2],
                 }
-            }),
+            })
+            .prop_filter("edges of finite slope", |m| m.validate().is_ok()),
         prop::array::uniform4(finite())
             .prop_filter("non-empty support", |p| p.iter().any(|v| *v != p[0]))
             .prop_map(|mut p| {
@@ -47,7 +48,8 @@ fn membership() -> impl Strategy<Value = Membership> {
                     right_top: p[2],
                     right: p[3],
                 }
-            }),
+            })
+            .prop_filter("edges of finite slope", |m| m.validate().is_ok()),
     ]
 }
 
