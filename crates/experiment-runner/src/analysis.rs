@@ -17,7 +17,8 @@
 //!   paired PD mean. The improvement grows monotonically (claim 1) if no window's mean
 //!   improvement is significantly below the previous window's: the 95 % Student-t interval of
 //!   the paired per-experiment differences lies entirely below zero (with a single experiment,
-//!   any decrease counts).
+//!   any decrease counts). With a single window there is no change to judge: the claim is not
+//!   assessable, and not held.
 //! - Steady-state error almost eliminated (claim 4): at every step reference, the MLAC's mean
 //!   absolute steady-state error is at most 10 % of the PD's.
 

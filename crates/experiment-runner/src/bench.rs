@@ -200,10 +200,11 @@ mod tests {
         let setup = Setup::new(config).expect("valid, if diverging, setup");
         let timings = time_learning_trials(&setup, 3).expect("timed");
         // Each trial starts from a fresh learner, which diverges within the trial: only the
-        // samples before it count, and a trial that diverged before its first gives no timing.
+        // samples before it count. A learner kept after diverging would fail at once in the
+        // next trials and give them no timing.
         assert_eq!(timings.diverged, 3);
         assert!(timings.samples > 0 && timings.samples < 3 * setup.trial_samples());
-        assert!((1..=3).contains(&timings.us_per_sample.len()));
+        assert_eq!(timings.us_per_sample.len(), 3);
         assert!(
             timings
                 .us_per_sample

@@ -336,7 +336,8 @@ impl RuleBase {
     /// terms, or for equidistant Gaussians of one width the same grid), and `from` was fired
     /// with the same value of that input and the same tolerance (compared bit for bit).
     /// Otherwise it computes them. For rule bases over a common variable (an actor and a
-    /// process model over φ at the same state), this evaluates that partition once.
+    /// process model over φ at the same state), this evaluates that partition once. A `from`
+    /// that is not a firing of `source`'s shape panics, as a `firing` of another rule base does.
     #[inline]
     pub fn fire_sharing(
         &self,
@@ -347,6 +348,9 @@ impl RuleBase {
     ) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         self.check_firing(firing);
+        if let Some((_, source, from)) = shared {
+            source.check_firing(from);
+        }
         for (e, antecedent) in self.antecedents.iter().enumerate() {
             let z = x[antecedent.input];
             let range = self.term_offsets[e]..self.term_offsets[e] + antecedent.partition.n_terms();

@@ -407,3 +407,36 @@ fn a_firing_of_another_shape_panics_instead_of_giving_wrong_numbers() {
     refused(&singleton, &foreign, 1);
     refused(&six_two, &swapped, 2);
 }
+
+/// The source of shared degrees is checked too: a `from` fired by a rule base of another shape
+/// than the `source` it is passed with panics instead of lending its degrees.
+#[test]
+fn shared_degrees_from_a_firing_of_another_shape_panic() {
+    let grid = |a, b| {
+        RuleBase::new(
+            2,
+            vec![antecedent(0, a), antecedent(1, b)],
+            Consequent::Singleton,
+            1,
+        )
+        .unwrap()
+    };
+    let (source, other) = (grid(4, 4), grid(6, 2));
+    let target = RuleBase::new(2, vec![antecedent(0, 4)], Consequent::Singleton, 1).unwrap();
+    let mut from = other.new_firing();
+    other.fire(&[0.3, 0.1], &mut from);
+    let mut firing = target.new_firing();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        target.fire_sharing(&[0.3, 0.1], 0.0, &mut firing, Some((0, &source, &from)));
+    }));
+    let payload = result.expect_err("must panic");
+    let text = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default();
+    assert!(
+        text.contains("firing buffer of another rule base"),
+        "{text}"
+    );
+}

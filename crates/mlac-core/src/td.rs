@@ -290,16 +290,16 @@ impl RowPass {
             let row = a * width..(a + 1) * width;
             let (theta, z) = (&mut theta[row.clone()], &mut z[row]);
             match (self.literal, now.row_factor(a)) {
-                (true, Some(mu)) => self.row::<true, true>(theta, z, mu, now.row_features(), 0),
-                (true, None) => self.row::<true, false>(theta, z, 0.0, &[], 0),
-                (false, Some(mu)) => self.row::<false, true>(theta, z, mu, now.row_features(), 0),
-                (false, None) => self.row::<false, false>(theta, z, 0.0, &[], 0),
+                (true, Some(mu)) => self.row::<true, true>(theta, z, mu, now.row_features()),
+                (true, None) => self.row::<true, false>(theta, z, 0.0, &[]),
+                (false, Some(mu)) => self.row::<false, true>(theta, z, mu, now.row_features()),
+                (false, None) => self.row::<false, false>(theta, z, 0.0, &[]),
             }
         }
     }
 
-    /// Entries `from..` of one row, one by one; without features (`FEATURES` false) each
-    /// feature is `+0.0`, still added, as the dense pass adds it.
+    /// The entries of one row, one by one; without features (`FEATURES` false) each feature
+    /// is `+0.0`, still added, as the dense pass adds it.
     #[inline(always)]
     fn row<const LITERAL: bool, const FEATURES: bool>(
         &self,
@@ -307,9 +307,8 @@ impl RowPass {
         z: &mut [f64],
         mu: f64,
         f: &[f64],
-        from: usize,
     ) {
-        for c in from..theta.len() {
+        for c in 0..theta.len() {
             let feature = if FEATURES { mu * f[c] } else { 0.0 };
             entry::<LITERAL>(self.decay, self.step, &mut theta[c], &mut z[c], feature);
         }

@@ -54,9 +54,9 @@ impl ArmParams {
     /// [`PlantError::NotPositiveFinite`] for `inertia`, `length`,
     /// `torque_constant`, `resistance` or `voltage_limit`;
     /// [`PlantError::NotNonNegativeFinite`] for `mass` or `damping`;
-    /// [`PlantError::NotFinite`] for `gravity`; [`PlantError::DerivedNotFinite`] if the
+    /// [`PlantError::NotFinite`] for `gravity`; [`PlantError::DerivedOutOfRange`] if the
     /// fields are valid one by one but a coefficient of eq. (11) (`M g l`, `K/R`,
-    /// `b + K^2/R`, each divided by `J`) overflows.
+    /// `b + K^2/R`, each divided by `J`) overflows, or `K/R` has no finite reciprocal.
     pub fn validate(&self) -> Result<(), PlantError> {
         positive_finite("inertia", self.inertia)?;
         non_negative_finite("mass", self.mass)?;
@@ -89,8 +89,19 @@ impl ArmParams {
             ),
         ] {
             if !value.is_finite() {
-                return Err(PlantError::DerivedNotFinite { quantity, value });
+                return Err(PlantError::DerivedOutOfRange {
+                    quantity,
+                    value,
+                    problem: "not finite",
+                });
             }
+        }
+        if !(motor_gain > 0.0 && (1.0 / motor_gain).is_finite()) {
+            return Err(PlantError::DerivedOutOfRange {
+                quantity: "torque_constant / resistance",
+                value: motor_gain,
+                problem: "too small for a finite reciprocal",
+            });
         }
         Ok(())
     }
@@ -330,20 +341,33 @@ mod tests {
         (strong.torque_constant, strong.resistance) = (1e200, 1e-200);
         assert_eq!(
             Arm::new(strong),
-            Err(PlantError::DerivedNotFinite {
+            Err(PlantError::DerivedOutOfRange {
                 quantity: "torque_constant / resistance",
-                value: f64::INFINITY
+                value: f64::INFINITY,
+                problem: "not finite"
             })
         );
         let mut light = ArmParams::paper();
         light.inertia = 1e-310;
         assert!(matches!(
             Arm::new(light),
-            Err(PlantError::DerivedNotFinite {
+            Err(PlantError::DerivedOutOfRange {
                 quantity: "mass * gravity * length / inertia",
                 ..
             })
         ));
+        // A motor gain that underflows: the arm could not be driven, and the feed-forward
+        // voltage would divide by zero.
+        let mut weak = ArmParams::paper();
+        (weak.torque_constant, weak.resistance) = (1e-200, 1e200);
+        assert_eq!(
+            Arm::new(weak),
+            Err(PlantError::DerivedOutOfRange {
+                quantity: "torque_constant / resistance",
+                value: 0.0,
+                problem: "too small for a finite reciprocal"
+            })
+        );
         let mut massless = ArmParams::paper();
         massless.mass = 0.0;
         assert_eq!(

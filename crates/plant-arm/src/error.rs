@@ -31,16 +31,17 @@ pub enum PlantError {
         /// The rejected value.
         value: f64,
     },
-    /// Valid parameters whose combination overflows: a coefficient of eq. (11) the arm
-    /// derives from them is not finite.
-    #[error(
-        "{quantity}: the parameters give {value}, which is not finite (they combine out of range)"
-    )]
-    DerivedNotFinite {
+    /// Valid parameters whose combination is out of range: a coefficient of eq. (11) the arm
+    /// derives from them overflows, or the motor gain `K/R` underflows to a value without a
+    /// finite reciprocal (the feed-forward voltage divides by it).
+    #[error("{quantity}: the parameters give {value}, which is {problem}")]
+    DerivedOutOfRange {
         /// The derived coefficient, e.g. `torque_constant / resistance`.
         quantity: &'static str,
         /// Its value.
         value: f64,
+        /// What is wrong with it.
+        problem: &'static str,
     },
     /// The integrator was asked for zero substeps per sample.
     #[error("substeps: must be at least 1, got {value}")]

@@ -176,6 +176,9 @@ impl RuleBase {
     ) {
         assert_eq!(x.len(), self.n_inputs, "input length");
         self.check_pair(firing);
+        if let Some((_, source, from)) = shared {
+            source.check_pair(from);
+        }
         // Outside the kept span of the first variable the feature rows are zero (they start
         // so, and each firing clears the rows it leaves): only the rows of the last span and
         // the new one need writing.
