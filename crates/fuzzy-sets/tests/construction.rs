@@ -346,6 +346,27 @@ fn error_text_is_lowercase_without_a_trailing_period() {
     );
 }
 
+/// A two-antecedent singleton grid of `a × b` rules.
+fn singleton_grid(a: usize, b: usize) -> RuleBase {
+    RuleBase::new(
+        2,
+        vec![antecedent(0, a), antecedent(1, b)],
+        Consequent::Singleton,
+        1,
+    )
+    .unwrap()
+}
+
+/// The message of a call that must have panicked.
+fn panic_message(result: std::thread::Result<()>) -> String {
+    let payload = result.expect_err("must panic");
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default()
+}
+
 /// A `Firing` made for a rule base of another shape is refused by every method that reads
 /// one (the type's documented panic), not read as if it fitted: another regressor length, or
 /// the same terms split differently between the antecedents.
@@ -362,29 +383,12 @@ fn a_firing_of_another_shape_panics_instead_of_giving_wrong_numbers() {
         1,
     )
     .unwrap();
-    let grid = |a, b| {
-        RuleBase::new(
-            2,
-            vec![antecedent(0, a), antecedent(1, b)],
-            Consequent::Singleton,
-            1,
-        )
-        .unwrap()
-    };
-    let (six_two, two_six) = (grid(6, 2), grid(2, 6));
+    let (six_two, two_six) = (singleton_grid(6, 2), singleton_grid(2, 6));
     let mut foreign = sugeno.new_firing();
     sugeno.fire(&[0.5], &mut foreign);
     let mut swapped = two_six.new_firing();
     two_six.fire(&[0.5, -0.5], &mut swapped);
     let refused = |rule_base: &RuleBase, firing: &fuzzy_sets::Firing, n_inputs: usize| {
-        let message = |result: std::thread::Result<()>| {
-            let payload = result.expect_err("must panic");
-            payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_default()
-        };
         let n_params = rule_base.n_params();
         let calls: Vec<Box<dyn Fn()>> = vec![
             Box::new(|| rule_base.output(firing, &mut [0.0])),
@@ -397,7 +401,7 @@ fn a_firing_of_another_shape_panics_instead_of_giving_wrong_numbers() {
             Box::new(|| rule_base.clone().update_params(firing, &[1.0], 0.1)),
         ];
         for call in calls {
-            let text = message(std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)));
+            let text = panic_message(std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)));
             assert!(
                 text.contains("firing buffer of another rule base"),
                 "{text}"
@@ -412,16 +416,7 @@ fn a_firing_of_another_shape_panics_instead_of_giving_wrong_numbers() {
 /// than the `source` it is passed with panics instead of lending its degrees.
 #[test]
 fn shared_degrees_from_a_firing_of_another_shape_panic() {
-    let grid = |a, b| {
-        RuleBase::new(
-            2,
-            vec![antecedent(0, a), antecedent(1, b)],
-            Consequent::Singleton,
-            1,
-        )
-        .unwrap()
-    };
-    let (source, other) = (grid(4, 4), grid(6, 2));
+    let (source, other) = (singleton_grid(4, 4), singleton_grid(6, 2));
     let target = RuleBase::new(2, vec![antecedent(0, 4)], Consequent::Singleton, 1).unwrap();
     let mut from = other.new_firing();
     other.fire(&[0.3, 0.1], &mut from);
@@ -429,12 +424,7 @@ fn shared_degrees_from_a_firing_of_another_shape_panic() {
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         target.fire_sharing(&[0.3, 0.1], 0.0, &mut firing, Some((0, &source, &from)));
     }));
-    let payload = result.expect_err("must panic");
-    let text = payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_default();
+    let text = panic_message(result);
     assert!(
         text.contains("firing buffer of another rule base"),
         "{text}"
