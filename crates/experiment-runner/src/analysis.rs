@@ -221,6 +221,14 @@ pub struct Summary {
     pub claims: Vec<Claim>,
 }
 
+impl Summary {
+    /// The convergence trial as the report and the claims print it (`never` without one).
+    pub(crate) fn convergence_trial_text(&self) -> String {
+        self.convergence_trial
+            .map_or_else(|| "never".to_owned(), |trial| trial.to_string())
+    }
+}
+
 /// Per-trial statistics for Fig. 4.
 #[derive(Debug, Clone)]
 pub struct LearningCurves {
@@ -735,9 +743,7 @@ fn claims(summary: &Summary, n_finished: usize) -> Vec<Claim> {
             show(summary.mlac_mean_reward_last100),
             show(summary.pd_mean_reward_last100),
             LAST_TRIALS.min(summary.trials),
-            summary
-                .convergence_trial
-                .map_or_else(|| "never".to_owned(), |trial| trial.to_string()),
+            summary.convergence_trial_text(),
             summary
                 .convergence_trial_interval
                 .map_or_else(String::new, |interval| format!(

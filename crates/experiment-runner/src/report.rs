@@ -164,9 +164,7 @@ pub fn render(
     line(format!(
         "| convergence trial (90 % of final improvement, {}-trial moving mean) | {}{} |",
         summary.analysis_window,
-        summary
-            .convergence_trial
-            .map_or_else(|| "never".to_owned(), |trial| trial.to_string()),
+        summary.convergence_trial_text(),
         summary
             .convergence_trial_interval
             .map_or_else(String::new, |interval| format!(
