@@ -1,7 +1,7 @@
 //! Shows which speed the host gives a timing, round by round: a latency-bound probe (a chain of
-//! dependent `sin`), a throughput-bound probe (the TD(λ) update `z ← λγ z + f`,
-//! `θ ← θ + α δ z` over 2 400 entries, 4 000 times, in the first cache level) and the closed
-//! loop of 200 learning trials (`closed_loop_timing`'s loop).
+//! dependent `sin`), the throughput-bound probe of `mlac bench`
+//! ([`experiment_runner::throughput_probe_ms`]: a TD(λ)-like update over 2 400 entries, 1 000
+//! times) and the closed loop of 200 learning trials (`closed_loop_timing`'s loop).
 //!
 //! ```sh
 //! cargo build --release -p experiment-runner --example host_modes
@@ -17,12 +17,10 @@ use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use experiment_runner::{ExperimentConfig, Setup, time_learning_trials};
+use experiment_runner::{ExperimentConfig, Setup, throughput_probe_ms, time_learning_trials};
 
 /// Learning trials per round.
 const TRIALS: usize = 200;
-/// Entries of the throughput probe's parameter and trace vectors.
-const ENTRIES: usize = 2_400;
 
 fn main() -> ExitCode {
     let rounds = match std::env::args().nth(1).map(|s| s.parse::<usize>()) {
@@ -44,9 +42,6 @@ fn main() -> ExitCode {
 
 fn run(rounds: usize) -> Result<(), Box<dyn std::error::Error>> {
     let setup = Setup::new(ExperimentConfig::paper())?;
-    let mut params: Vec<f64> = (0..ENTRIES).map(|i| 1e-3 * i as f64).collect();
-    let features: Vec<f64> = (0..ENTRIES).map(|i| 1e-4 * (i % 97) as f64).collect();
-    let mut trace = vec![0.0; ENTRIES];
     println!("latency_ms throughput_ms closed_loop_us_per_sample");
     for _ in 0..rounds {
         let start = Instant::now();
@@ -57,16 +52,7 @@ fn run(rounds: usize) -> Result<(), Box<dyn std::error::Error>> {
         black_box(x);
         let latency = start.elapsed().as_secs_f64() * 1e3;
 
-        let start = Instant::now();
-        for _ in 0..4_000 {
-            let (decay, step) = black_box((0.63, 1e-9));
-            for ((z, f), theta) in trace.iter_mut().zip(&features).zip(params.iter_mut()) {
-                *z = decay * *z + f;
-                *theta += step * *z;
-            }
-        }
-        black_box((&trace, &params));
-        let throughput = start.elapsed().as_secs_f64() * 1e3;
+        let throughput = throughput_probe_ms();
 
         let timings = time_learning_trials(&setup, TRIALS)?;
         let closed_loop = timings.seconds * 1e6 / timings.samples.max(1) as f64;

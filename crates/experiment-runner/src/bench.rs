@@ -15,16 +15,31 @@ use crate::run::{RunOptions, reproduce};
 use crate::stats::mean;
 use crate::{NoObserver, RunnerError, Setup};
 
-/// Trials timed for the per-step medians.
+/// Trials timed for the per-step medians (per round of learning trials).
 const TIMED_TRIALS: usize = 200;
 /// Plant steps per timed batch.
 const PLANT_BATCH: usize = 1_000;
+/// Rounds of learning trials `mlac bench` times by default.
+pub const DEFAULT_LEARNING_ROUNDS: usize = 5;
+/// Seconds of untimed learning trials before the timed ones (in batches of
+/// [`WARM_UP_BATCH`] trials).
+const WARM_UP_SECONDS: f64 = 0.3;
+/// Trials per batch of the warm-up.
+const WARM_UP_BATCH: usize = 20;
+/// Entries of the parameter and trace vectors of [`throughput_probe_ms`].
+const PROBE_ENTRIES: usize = 2_400;
+/// Passes of [`throughput_probe_ms`] over its vectors.
+const PROBE_PASSES: usize = 1_000;
+/// A spread of the probe over the rounds (largest over smallest) above which the host is
+/// taken to have changed speed during the timing.
+pub const HOST_SPEED_SPREAD_LIMIT: f64 = 1.15;
 
 /// What `mlac bench --json` prints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
     /// Median µs per learning step: PD, compensation with exploration, saturation, one plant
-    /// sample and the learner's whole update (actor, model, all critics, traces).
+    /// sample and the learner's whole update (actor, model, all critics, traces), over the
+    /// trials of every round.
     pub us_per_learning_step: f64,
     /// Timed learning trials in which the learner diverged (its configuration is then not one
     /// to time: each such trial counts only its completed samples, and the next trial starts a
@@ -45,6 +60,59 @@ pub struct BenchReport {
     pub experiments: usize,
     /// Trials per experiment of the reproduction.
     pub trials: usize,
+    /// The rounds of learning trials, each from a fresh learner, in the order timed.
+    pub learning_rounds: Vec<LearningRound>,
+    /// Largest over smallest [`throughput_probe_ms`] of the rounds: above
+    /// [`HOST_SPEED_SPREAD_LIMIT`] the host changed the speed it gives this process during the
+    /// timing, and the rounds' medians differ for that reason (`docs/performance.md`).
+    pub host_speed_spread: f64,
+}
+
+/// One round of timed learning trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearningRound {
+    /// Median µs per learning step over the round's trials.
+    pub us_per_learning_step: f64,
+    /// [`throughput_probe_ms`] just before the round.
+    pub throughput_probe_ms: f64,
+}
+
+/// Wall time in ms of a fixed throughput-bound computation: the TD(λ) update
+/// `z ← λγ z + f`, `θ ← θ + α δ z` over 2 400 entries (38 KB, in the first cache levels),
+/// 1 000 times. On a dedicated core it takes the same time run after run; on a host whose other
+/// tenants share the core it slows down with the throughput the host gives this process, which
+/// is what sets the learning step's time too (a latency-bound computation hardly slows).
+pub fn throughput_probe_ms() -> f64 {
+    let mut params: Vec<f64> = (0..PROBE_ENTRIES).map(|i| 1e-3 * i as f64).collect();
+    let features: Vec<f64> = (0..PROBE_ENTRIES).map(|i| 1e-4 * (i % 97) as f64).collect();
+    let mut trace = vec![0.0; PROBE_ENTRIES];
+    let mut pass = || {
+        let (decay, step) = black_box((0.63, 1e-9));
+        for ((z, f), theta) in trace.iter_mut().zip(&features).zip(params.iter_mut()) {
+            *z = decay * *z + f;
+            *theta += step * *z;
+        }
+        black_box((&trace, &params));
+    };
+    // Untimed: the first writes to freshly allocated zeroed memory fault its pages in.
+    pass();
+    let start = Instant::now();
+    for _ in 0..PROBE_PASSES {
+        pass();
+    }
+    start.elapsed().as_secs_f64() * 1e3
+}
+
+/// Largest over smallest of `values` (NaN if empty or if one is not positive).
+fn spread(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (mut min, mut max, mut any) = (f64::INFINITY, f64::NEG_INFINITY, false);
+    for value in values {
+        if value.is_nan() || value <= 0.0 {
+            return f64::NAN;
+        }
+        (min, max, any) = (min.min(value), max.max(value), true);
+    }
+    if any { max / min } else { f64::NAN }
 }
 
 /// Median of a non-empty set of timings (NaN if empty).
@@ -121,14 +189,41 @@ fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Lear
     Ok((timings, learner))
 }
 
-/// Times the loop with `setup` and runs its full reproduction into `scratch` (which it
-/// overwrites) with `jobs` threads.
-pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchReport, RunnerError> {
+/// Times the loop with `setup` (after 0.3 s of untimed learning trials, `rounds` rounds of
+/// learning trials, each from a fresh learner and after a [`throughput_probe_ms`]; at least
+/// one) and runs its full reproduction into
+/// `scratch` (which it overwrites) with `jobs` threads.
+pub fn run_bench(
+    setup: &Setup,
+    scratch: &Path,
+    jobs: usize,
+    rounds: usize,
+) -> Result<BenchReport, RunnerError> {
     let samples = setup.trial_samples() as f64;
     let settings = &setup.config().experiment;
 
-    let (learning, learner) = timed_learning(setup, TIMED_TRIALS)?;
-    let compensator = learner.compensator();
+    let mut learning_rounds = Vec::with_capacity(rounds.max(1));
+    let mut all_trials = Vec::with_capacity(rounds.max(1) * TIMED_TRIALS);
+    let mut diverged = 0;
+    let mut learner = None;
+    // On the machine of `docs/performance.md` the first 5–110 ms of closed-loop work in a
+    // process run at about 1.6 times the time per sample of the rest: the timing starts after.
+    let warm_up = Instant::now();
+    while warm_up.elapsed().as_secs_f64() < WARM_UP_SECONDS {
+        black_box(timed_learning(setup, WARM_UP_BATCH)?);
+    }
+    for _ in 0..rounds.max(1) {
+        let throughput_probe_ms = throughput_probe_ms();
+        let (learning, last) = timed_learning(setup, TIMED_TRIALS)?;
+        learning_rounds.push(LearningRound {
+            us_per_learning_step: median(learning.us_per_sample.clone()),
+            throughput_probe_ms,
+        });
+        all_trials.extend(learning.us_per_sample);
+        diverged += learning.diverged;
+        learner = Some(last);
+    }
+    let compensator = learner.expect("at least one round").compensator();
     let mut greedy = Vec::with_capacity(TIMED_TRIALS);
     for idx in 0..TIMED_TRIALS {
         let start = Instant::now();
@@ -165,8 +260,10 @@ pub fn run_bench(setup: &Setup, scratch: &Path, jobs: usize) -> Result<BenchRepo
         &NoObserver,
     )?;
     Ok(BenchReport {
-        us_per_learning_step: median(learning.us_per_sample),
-        diverged_learning_trials: learning.diverged,
+        us_per_learning_step: median(all_trials),
+        host_speed_spread: spread(learning_rounds.iter().map(|r| r.throughput_probe_ms)),
+        learning_rounds,
+        diverged_learning_trials: diverged,
         us_per_greedy_step: median(greedy),
         us_per_plant_step: median(plant),
         reproduce_wall_seconds: outcome.summary.wall_seconds,
@@ -211,6 +308,21 @@ mod tests {
                 .iter()
                 .all(|us| us.is_finite() && *us > 0.0)
         );
+    }
+
+    #[test]
+    fn spread_is_largest_over_smallest_of_positive_timings() {
+        assert_eq!(spread([2.0, 3.0, 1.5]), 2.0);
+        assert_eq!(spread([4.0]), 1.0);
+        assert!(spread([]).is_nan());
+        assert!(spread([1.0, 0.0]).is_nan());
+        assert!(spread([1.0, f64::NAN]).is_nan());
+    }
+
+    #[test]
+    fn the_throughput_probe_times_its_work() {
+        let ms = throughput_probe_ms();
+        assert!(ms.is_finite() && ms > 0.0, "{ms}");
     }
 
     #[test]

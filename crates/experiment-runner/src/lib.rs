@@ -45,7 +45,10 @@ pub use analysis::{
     ActorCurves, Analysis, Claim, DivergenceSummary, GreedyFinal, LearningCurves, Monotonicity,
     StepResponseSummary, Summary, TrialInterval, WindowSummary, analyse,
 };
-pub use bench::{BenchReport, LearningTimings, run_bench, time_learning_trials};
+pub use bench::{
+    BenchReport, DEFAULT_LEARNING_ROUNDS, HOST_SPEED_SPREAD_LIMIT, LearningRound, LearningTimings,
+    run_bench, throughput_probe_ms, time_learning_trials,
+};
 pub use closed_loop::{
     BaselineRow, ControllerKind, Trajectory, baselines, sample_reward, simulate, trial_reward,
 };

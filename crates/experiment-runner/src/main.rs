@@ -12,8 +12,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use experiment_runner::{
-    AblationSet, BaselineRow, ControllerKind, ExperimentConfig, Observer, RunOptions, RunnerError,
-    Setup, baselines, load_model, reproduce, run_bench, simulate, train,
+    AblationSet, BaselineRow, ControllerKind, DEFAULT_LEARNING_ROUNDS, ExperimentConfig,
+    HOST_SPEED_SPREAD_LIMIT, LearningRound, Observer, RunOptions, RunnerError, Setup, baselines,
+    load_model, reproduce, run_bench, simulate, train,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -223,6 +224,10 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Rounds of 200 learning trials, each from a fresh learner after a throughput probe of
+    /// the host (at least 1).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_LEARNING_ROUNDS)]
+    rounds: usize,
     #[command(flatten)]
     set: SetOptions,
 }
@@ -601,7 +606,10 @@ fn run_bench_command(args: BenchArgs) -> Result<()> {
     let setup = build_setup(set.config.as_deref(), set.experiments, set.trials, set.seed)?;
     let jobs = jobs(set.jobs)?;
     let scratch = std::env::temp_dir().join(format!("mlac-bench-{}", std::process::id()));
-    let report = run_bench(&setup, &scratch, jobs);
+    if args.rounds == 0 {
+        return Err(UsageError("--rounds: must be at least 1, got 0".to_owned()).into());
+    }
+    let report = run_bench(&setup, &scratch, jobs, args.rounds);
     // The scratch folder only holds the timed reproduction's outputs.
     let _ = std::fs::remove_dir_all(&scratch);
     let report = report.context("benchmark failed")?;
@@ -621,6 +629,26 @@ fn run_bench_command(args: BenchArgs) -> Result<()> {
             stdout,
             "  (the learner diverged in {} of the timed trials: this configuration is not one to time)",
             report.diverged_learning_trials
+        )?;
+    }
+    let list = |value: fn(&LearningRound) -> f64, digits: usize| {
+        let values: Vec<String> = report
+            .learning_rounds
+            .iter()
+            .map(|round| format!("{:.digits$}", value(round)))
+            .collect();
+        values.join(", ")
+    };
+    writeln!(
+        stdout,
+        "  rounds' medians: {} µs, after throughput probes of {} ms",
+        list(|round| round.us_per_learning_step, 3),
+        list(|round| round.throughput_probe_ms, 2)
+    )?;
+    if report.host_speed_spread > HOST_SPEED_SPREAD_LIMIT {
+        writeln!(
+            stdout,
+            "  (the host changed speed during the timing: compare the rounds with the fastest probes)"
         )?;
     }
     writeln!(

@@ -796,22 +796,40 @@ fn a_killed_run_resumes_to_identical_outputs() {
 /// `mlac bench --json` prints the four timings (positive and finite) with the
 /// reproduction's size, and counts the timed trials in which the learner diverged.
 #[test]
-fn bench_json_prints_the_timings_and_the_diverged_trials() {
+fn bench_prints_the_timings_the_rounds_and_the_diverged_trials() {
     let dir = fresh_dir("bench-json");
-    let run = |config: &ExperimentConfig| {
+    let bench = |config: &ExperimentConfig, rounds: &str, json: bool| {
         let path = write_config(&dir, "config.json", config);
-        let output = mlac(&[
+        let mut args = vec![
             "bench",
-            "--json",
             "--config",
             path.to_str().unwrap(),
             "--jobs",
             "1",
-        ]);
+            "--rounds",
+            rounds,
+        ];
+        if json {
+            args.push("--json");
+        }
+        mlac(&args)
+    };
+    let run = |config: &ExperimentConfig, rounds: &str| {
+        let output = bench(config, rounds, true);
         assert!(output.status.success(), "{}", stderr(&output));
         serde_json::from_slice::<serde_json::Value>(&output.stdout).unwrap()
     };
-    let report = run(&small_config(1, 5));
+    let report = run(&small_config(1, 5), "2");
+    let rounds = report["learning_rounds"].as_array().expect("rounds");
+    assert_eq!(rounds.len(), 2);
+    for round in rounds {
+        for field in ["us_per_learning_step", "throughput_probe_ms"] {
+            let value = round[field].as_f64().unwrap_or(f64::NAN);
+            assert!(value.is_finite() && value > 0.0, "{field}: {value}");
+        }
+    }
+    let spread = report["host_speed_spread"].as_f64().unwrap_or(f64::NAN);
+    assert!(spread >= 1.0 && spread.is_finite(), "{spread}");
     for field in [
         "us_per_learning_step",
         "us_per_greedy_step",
@@ -830,8 +848,23 @@ fn bench_json_prints_the_timings_and_the_diverged_trials() {
     let mut diverging = small_config(1, 5);
     diverging.learner.model.learning_rate = 1e6;
     diverging.learner.actor.learning_rate = 1e6;
-    let report = run(&diverging);
+    let report = run(&diverging, "1");
     assert!(report["diverged_learning_trials"].as_u64().unwrap_or(0) > 0);
     let us = report["us_per_learning_step"].as_f64().unwrap_or(f64::NAN);
     assert!(us.is_finite() && us > 0.0, "{us}");
+
+    let text = bench(&small_config(1, 5), "1", false);
+    assert!(text.status.success(), "{}", stderr(&text));
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("median per learning step:") && text.contains("after throughput probes of"),
+        "{text}"
+    );
+    let refused = bench(&small_config(1, 5), "0", true);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("--rounds: must be at least 1, got 0"),
+        "{}",
+        stderr(&refused)
+    );
 }
