@@ -146,6 +146,8 @@ pub struct Arm {
     friction: f64,
     /// K/R, N m / V.
     motor_gain: f64,
+    /// The three coefficients over J (1/s^2, 1/s, 1/(V s^2)), for [`Plant::rk4_steps`].
+    per_inertia: [f64; 3],
 }
 
 impl Arm {
@@ -171,11 +173,17 @@ impl Arm {
             friction,
             motor_gain,
         } = params.coefficients();
+        let inertia = params.inertia;
         Self {
             params,
             gravity_amplitude,
             friction,
             motor_gain,
+            per_inertia: [
+                gravity_amplitude / inertia,
+                friction / inertia,
+                motor_gain / inertia,
+            ],
         }
     }
 
@@ -231,6 +239,63 @@ impl Plant<2> for Arm {
     fn input_limits(&self) -> (f64, f64) {
         (-self.params.voltage_limit, self.params.voltage_limit)
     }
+
+    /// The stages of [`crate::rk4_steps`] with the accelerations from the coefficients divided
+    /// by J once, and the sine at each stage's angle `phi + d` from `sin(phi)` and `cos(phi)`
+    /// by angle addition (short series for `|d| <= 0.25` rad, [`f64::sin_cos`] beyond), so that
+    /// a step takes no `sin` call of its own and the stages do not wait on one another's. One
+    /// `sin_cos` per sample; the results differ from the provided method's in rounding only
+    /// (`rk4_steps_match_the_provided_stages`).
+    fn rk4_steps(&self, state: &[f64; 2], input: f64, h: f64, substeps: usize) -> [f64; 2] {
+        let [gravity, friction, gain] = self.per_inertia;
+        let drive = gain * input;
+        let acceleration = |sin: f64, velocity: f64| gravity * sin - friction * velocity + drive;
+        let (half_h, sixth_h) = (0.5 * h, h / 6.0);
+        let [mut phi, mut w] = *state;
+        let (mut sin, mut cos) = phi.sin_cos();
+        for _ in 0..substeps {
+            let a1 = acceleration(sin, w);
+            let w2 = w + half_h * a1;
+            let a2 = acceleration(rotated(phi, sin, cos, half_h * w).0, w2);
+            let w3 = w + half_h * a2;
+            let a3 = acceleration(rotated(phi, sin, cos, half_h * w2).0, w3);
+            let w4 = w + h * a3;
+            let a4 = acceleration(rotated(phi, sin, cos, h * w3).0, w4);
+            let d = sixth_h * (w + 2.0 * (w2 + w3) + w4);
+            (sin, cos) = rotated(phi, sin, cos, d);
+            phi += d;
+            w += sixth_h * (a1 + 2.0 * (a2 + a3) + a4);
+        }
+        [phi, w]
+    }
+}
+
+/// `(sin, cos)` of `phi + d` from `sin = sin(phi)` and `cos = cos(phi)`: for `|d| <= 0.25` rad
+/// by angle addition, `sin(phi + d) = sin + (cos sin(d) - sin (1 - cos(d)))`, with `sin(d)` and
+/// `1 - cos(d)` from their Taylor series to the terms in `d^13` and `d^12` (the first terms
+/// left out are below 3e-21 of `|d|` and 5e-20); beyond, or for a non-finite `d`, by
+/// [`f64::sin_cos`] of `phi + d`.
+#[inline(always)]
+fn rotated(phi: f64, sin: f64, cos: f64, d: f64) -> (f64, f64) {
+    if d.abs() <= 0.25 {
+        let t = d * d;
+        let t2 = t * t;
+        // (sin d - d) / (d t) and (1 - cos d) / t as polynomials in t = d^2.
+        let odd = (-1.0 / 6.0 + t * (1.0 / 120.0))
+            + t2 * ((-1.0 / 5_040.0 + t * (1.0 / 362_880.0))
+                + t2 * (-1.0 / 39_916_800.0 + t * (1.0 / 6_227_020_800.0)));
+        let even = (0.5 + t * (-1.0 / 24.0))
+            + t2 * ((1.0 / 720.0 + t * (-1.0 / 40_320.0))
+                + t2 * (1.0 / 3_628_800.0 + t * (-1.0 / 479_001_600.0)));
+        let sin_d = d + d * t * odd;
+        let one_minus_cos_d = t * even;
+        (
+            sin + (cos * sin_d - sin * one_minus_cos_d),
+            cos - (sin * sin_d + cos * one_minus_cos_d),
+        )
+    } else {
+        (phi + d).sin_cos()
+    }
 }
 
 #[cfg(test)]
@@ -241,6 +306,44 @@ mod tests {
 
     use super::*;
     use crate::{DEFAULT_SUBSTEPS, PAPER_SAMPLE_PERIOD, Rk4};
+
+    /// Largest difference of two states relative to `1 + |x|`.
+    fn relative_difference(a: &[f64; 2], b: &[f64; 2]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs() / (1.0 + x.abs().max(y.abs())))
+            .fold(0.0, f64::max)
+    }
+
+    proptest! {
+        /// The arm's own stages against the provided ones (eq. (11) by `derivative`, a `sin`
+        /// per stage), over states, inputs and steps wider than the benchmark's, so that both
+        /// branches of `rotated` (angle steps below and above 0.25 rad) run.
+        #[test]
+        fn rk4_steps_match_the_provided_stages(
+            phi in -20.0..20.0f64,
+            velocity in -200.0..200.0f64,
+            input in -10.0..10.0f64,
+            h in 1e-4..0.05f64,
+            substeps in 1usize..9,
+        ) {
+            let arm = Arm::paper();
+            let state = [phi, velocity];
+            let own = arm.rk4_steps(&state, input, h, substeps);
+            let provided = crate::rk4_steps(&arm, &state, input, h, substeps);
+            let difference = relative_difference(&own, &provided);
+            prop_assert!(difference < 1e-12, "{own:?} vs {provided:?}: {difference:e}");
+        }
+    }
+
+    #[test]
+    fn rk4_steps_propagate_a_non_finite_state() {
+        let arm = Arm::paper();
+        for state in [[f64::NAN, 0.0], [0.0, f64::NAN], [f64::INFINITY, 0.0]] {
+            let next = arm.rk4_steps(&state, 1.0, 0.0075, 4);
+            assert!(next.iter().any(|x| x.is_nan()), "{state:?} gave {next:?}");
+        }
+    }
 
     #[test]
     fn paper_parameters_are_valid_and_match_the_notes() {

@@ -78,20 +78,32 @@ impl Rk4 {
         state: &[f64; N],
         input: f64,
     ) -> [f64; N] {
-        let held_input = plant.saturate(input);
-        let h = self.step_size;
-        let half_h = 0.5 * h;
-        let sixth_h = h / 6.0;
-        let mut x = *state;
-        for _ in 0..self.substeps {
-            let k1 = plant.derivative(&x, held_input);
-            let k2 = plant.derivative(&offset(&x, &k1, half_h), held_input);
-            let k3 = plant.derivative(&offset(&x, &k2, half_h), held_input);
-            let k4 = plant.derivative(&offset(&x, &k3, h), held_input);
-            x = std::array::from_fn(|i| x[i] + sixth_h * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
-        }
-        x
+        plant.rk4_steps(state, plant.saturate(input), self.step_size, self.substeps)
     }
+}
+
+/// `substeps` classical RK4 steps of `h` seconds of `plant` from `state` with `input` held
+/// (used as given): four evaluations of [`Plant::derivative`] per step. The provided
+/// [`Plant::rk4_steps`]; a plant that overrides it can compare with this one.
+#[must_use]
+pub fn rk4_steps<P: Plant<N> + ?Sized, const N: usize>(
+    plant: &P,
+    state: &[f64; N],
+    input: f64,
+    h: f64,
+    substeps: usize,
+) -> [f64; N] {
+    let half_h = 0.5 * h;
+    let sixth_h = h / 6.0;
+    let mut x = *state;
+    for _ in 0..substeps {
+        let k1 = plant.derivative(&x, input);
+        let k2 = plant.derivative(&offset(&x, &k1, half_h), input);
+        let k3 = plant.derivative(&offset(&x, &k2, half_h), input);
+        let k4 = plant.derivative(&offset(&x, &k3, h), input);
+        x = std::array::from_fn(|i| x[i] + sixth_h * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
+    }
+    x
 }
 
 /// `x + h k`, element-wise.

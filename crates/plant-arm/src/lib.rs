@@ -26,8 +26,10 @@
 //! steady-state error the reproduction reports (about 0.03 rad) and 1500
 //! times below the resolution of a 12-bit encoder (1.5e-3 rad); the
 //! `fine-integration` ablation of the runner measures the reproduction with
-//! 16 substeps. One sample costs 16 evaluations of eq. (11) (one `sin` each);
-//! the cost is linear in the substeps (`arm_rk4_step` bench).
+//! 16 substeps. One sample evaluates eq. (11) at 16 RK4 stages; the arm takes
+//! their sines from one `sin_cos` per sample by angle addition
+//! ([`Plant::rk4_steps`]), so that the stages do not wait on a `sin` call each.
+//! The cost is linear in the substeps (`arm_rk4_step` bench).
 //!
 //! ```
 //! use plant_arm::{Arm, ArmParams, Plant, Rk4, PAPER_SAMPLE_PERIOD, DEFAULT_SUBSTEPS};
@@ -54,7 +56,7 @@ mod integrator;
 
 pub use arm::{Arm, ArmParams};
 pub use error::PlantError;
-pub use integrator::Rk4;
+pub use integrator::{Rk4, rk4_steps};
 
 /// Sample period of the paper, s (Table 2).
 pub const PAPER_SAMPLE_PERIOD: f64 = 0.03;
@@ -71,6 +73,15 @@ pub trait Plant<const N: usize> {
     /// Continuous-time dynamics `dx/dt` at `state` for `input`, used as given
     /// (no clipping here: [`Rk4::step`] saturates before it holds the input).
     fn derivative(&self, state: &[f64; N], input: f64) -> [f64; N];
+
+    /// `substeps` classical RK4 steps of `h` seconds from `state` with `input` held (already
+    /// saturated): what [`Rk4::step`] integrates over one sample. The provided method evaluates
+    /// [`Plant::derivative`] at the four stages of every step ([`rk4_steps`]). A plant may
+    /// compute the same stages in a way its structure makes cheaper; the result must equal the
+    /// provided one in exact arithmetic (it may differ in rounding).
+    fn rk4_steps(&self, state: &[f64; N], input: f64, h: f64, substeps: usize) -> [f64; N] {
+        rk4_steps(self, state, input, h, substeps)
+    }
 
     /// Actuator limits `(min, max)` of the input; unbounded by default.
     fn input_limits(&self) -> (f64, f64) {
