@@ -2,6 +2,7 @@
 //! costs and the wall time of a full reproduction.
 
 use std::hint::black_box;
+use std::num::NonZeroUsize;
 use std::path::Path;
 use std::time::Instant;
 
@@ -41,7 +42,7 @@ pub struct BenchReport {
     /// sample and the learner's whole update (actor, model, all critics, traces), over the
     /// trials of every round.
     pub us_per_learning_step: f64,
-    /// Timed learning trials in which the learner diverged (its configuration is then not one
+    /// Timed learning trials, over all rounds, in which the learner diverged (its configuration is then not one
     /// to time: each such trial counts only its completed samples, and the next trial starts a
     /// fresh learner).
     pub diverged_learning_trials: usize,
@@ -78,10 +79,11 @@ pub struct LearningRound {
 }
 
 /// Wall time in ms of a fixed throughput-bound computation: the TD(λ) update
-/// `z ← λγ z + f`, `θ ← θ + α δ z` over 2 400 entries (38 KB, in the first cache levels),
-/// 1 000 times. On a dedicated core it takes the same time run after run; on a host whose other
+/// `z ← λγ z + f`, `θ ← θ + α δ z` over 2 400 entries (three vectors, 58 KB, in the first two
+/// cache levels), 1 000 times. On a dedicated core it takes the same time run after run; on a host whose other
 /// tenants share the core it slows down with the throughput the host gives this process, which
 /// is what sets the learning step's time too (a latency-bound computation hardly slows).
+#[must_use]
 pub fn throughput_probe_ms() -> f64 {
     let mut params: Vec<f64> = (0..PROBE_ENTRIES).map(|i| 1e-3 * i as f64).collect();
     let features: Vec<f64> = (0..PROBE_ENTRIES).map(|i| 1e-4 * (i % 97) as f64).collect();
@@ -189,30 +191,31 @@ fn timed_learning(setup: &Setup, trials: usize) -> Result<(LearningTimings, Lear
     Ok((timings, learner))
 }
 
-/// Times the loop with `setup` (after 0.3 s of untimed learning trials, `rounds` rounds of
-/// learning trials, each from a fresh learner and after a [`throughput_probe_ms`]; at least
-/// one) and runs its full reproduction into
+/// Times the loop with `setup` (after 0.3 s of untimed learning trials, at least 20, `rounds`
+/// rounds of 200 learning trials, each from a fresh learner and after a
+/// [`throughput_probe_ms`]) and runs its full reproduction into
 /// `scratch` (which it overwrites) with `jobs` threads.
 pub fn run_bench(
     setup: &Setup,
     scratch: &Path,
     jobs: usize,
-    rounds: usize,
+    rounds: NonZeroUsize,
 ) -> Result<BenchReport, RunnerError> {
     let samples = setup.trial_samples() as f64;
     let settings = &setup.config().experiment;
 
-    let mut learning_rounds = Vec::with_capacity(rounds.max(1));
-    let mut all_trials = Vec::with_capacity(rounds.max(1) * TIMED_TRIALS);
+    let rounds = rounds.get();
+    let mut learning_rounds = Vec::with_capacity(rounds);
+    let mut all_trials = Vec::with_capacity(rounds * TIMED_TRIALS);
     let mut diverged = 0;
-    let mut learner = None;
+    let mut learner = setup.learner(settings.seed)?;
     // On the machine of `docs/performance.md` the first 5–110 ms of closed-loop work in a
     // process run at about 1.6 times the time per sample of the rest: the timing starts after.
     let warm_up = Instant::now();
     while warm_up.elapsed().as_secs_f64() < WARM_UP_SECONDS {
         black_box(timed_learning(setup, WARM_UP_BATCH)?);
     }
-    for _ in 0..rounds.max(1) {
+    for _ in 0..rounds {
         let throughput_probe_ms = throughput_probe_ms();
         let (learning, last) = timed_learning(setup, TIMED_TRIALS)?;
         learning_rounds.push(LearningRound {
@@ -221,9 +224,9 @@ pub fn run_bench(
         });
         all_trials.extend(learning.us_per_sample);
         diverged += learning.diverged;
-        learner = Some(last);
+        learner = last;
     }
-    let compensator = learner.expect("at least one round").compensator();
+    let compensator = learner.compensator();
     let mut greedy = Vec::with_capacity(TIMED_TRIALS);
     for idx in 0..TIMED_TRIALS {
         let start = Instant::now();

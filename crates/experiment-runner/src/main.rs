@@ -224,8 +224,9 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// Rounds of 200 learning trials, each from a fresh learner after a throughput probe of
-    /// the host (at least 1).
+    /// Rounds of 200 timed learning trials (at least 1), each from a fresh learner after a
+    /// throughput probe of the host; the rounds follow 0.3 s (and at least 20 trials) of
+    /// untimed ones.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_LEARNING_ROUNDS)]
     rounds: usize,
     #[command(flatten)]
@@ -606,10 +607,10 @@ fn run_bench_command(args: BenchArgs) -> Result<()> {
     let setup = build_setup(set.config.as_deref(), set.experiments, set.trials, set.seed)?;
     let jobs = jobs(set.jobs)?;
     let scratch = std::env::temp_dir().join(format!("mlac-bench-{}", std::process::id()));
-    if args.rounds == 0 {
+    let Some(rounds) = std::num::NonZeroUsize::new(args.rounds) else {
         return Err(UsageError("--rounds: must be at least 1, got 0".to_owned()).into());
-    }
-    let report = run_bench(&setup, &scratch, jobs, args.rounds);
+    };
+    let report = run_bench(&setup, &scratch, jobs, rounds);
     // The scratch folder only holds the timed reproduction's outputs.
     let _ = std::fs::remove_dir_all(&scratch);
     let report = report.context("benchmark failed")?;

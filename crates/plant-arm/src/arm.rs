@@ -146,8 +146,19 @@ pub struct Arm {
     friction: f64,
     /// K/R, N m / V.
     motor_gain: f64,
-    /// The three coefficients over J (1/s^2, 1/s, 1/(V s^2)), for [`Plant::rk4_steps`].
-    per_inertia: [f64; 3],
+    /// The coefficients over J, from which the acceleration is computed.
+    per_inertia: PerInertia,
+}
+
+/// The coefficients of eq. (11) divided by the inertia J.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PerInertia {
+    /// M g l / J, 1/s^2.
+    gravity: f64,
+    /// (b + K^2/R) / J, 1/s.
+    friction: f64,
+    /// (K/R) / J, rad/(V s^2).
+    motor_gain: f64,
 }
 
 impl Arm {
@@ -179,11 +190,11 @@ impl Arm {
             gravity_amplitude,
             friction,
             motor_gain,
-            per_inertia: [
-                gravity_amplitude / inertia,
-                friction / inertia,
-                motor_gain / inertia,
-            ],
+            per_inertia: PerInertia {
+                gravity: gravity_amplitude / inertia,
+                friction: friction / inertia,
+                motor_gain: motor_gain / inertia,
+            },
         }
     }
 
@@ -227,29 +238,37 @@ impl Arm {
     pub fn mechanical_energy(&self, state: &[f64; 2]) -> f64 {
         0.5 * self.params.inertia * state[1] * state[1] + self.gravity_amplitude * state[0].cos()
     }
+
+    /// `phi_ddot` of eq. (11), rad/s^2, from `sin(phi)`, `phi_dot` (rad/s) and the voltage
+    /// `input` (V), with the coefficients divided by J once.
+    #[inline(always)]
+    fn acceleration(&self, sin_phi: f64, phi_dot: f64, input: f64) -> f64 {
+        let PerInertia {
+            gravity,
+            friction,
+            motor_gain,
+        } = self.per_inertia;
+        gravity * sin_phi - friction * phi_dot + motor_gain * input
+    }
 }
 
 impl Plant<2> for Arm {
     fn derivative(&self, state: &[f64; 2], input: f64) -> [f64; 2] {
         let [phi, phi_dot] = *state;
-        let torque = self.gravity_torque(phi) - self.friction * phi_dot + self.motor_gain * input;
-        [phi_dot, torque / self.params.inertia]
+        [phi_dot, self.acceleration(phi.sin(), phi_dot, input)]
     }
 
     fn input_limits(&self) -> (f64, f64) {
         (-self.params.voltage_limit, self.params.voltage_limit)
     }
 
-    /// The stages of [`crate::rk4_steps`] with the accelerations from the coefficients divided
-    /// by J once, and the sine at each stage's angle `phi + d` from `sin(phi)` and `cos(phi)`
+    /// The stages of [`crate::rk4_steps`] with the sine at each stage's angle `phi + d` from `sin(phi)` and `cos(phi)`
     /// by angle addition (short series for `|d| <= 0.25` rad, [`f64::sin_cos`] beyond), so that
     /// a step takes no `sin` call of its own and the stages do not wait on one another's. One
     /// `sin_cos` per sample; the results differ from the provided method's in rounding only
     /// (`rk4_steps_match_the_provided_stages`).
     fn rk4_steps(&self, state: &[f64; 2], input: f64, h: f64, substeps: usize) -> [f64; 2] {
-        let [gravity, friction, gain] = self.per_inertia;
-        let drive = gain * input;
-        let acceleration = |sin: f64, velocity: f64| gravity * sin - friction * velocity + drive;
+        let acceleration = |sin: f64, velocity: f64| self.acceleration(sin, velocity, input);
         let (half_h, sixth_h) = (0.5 * h, h / 6.0);
         let [mut phi, mut w] = *state;
         let (mut sin, mut cos) = phi.sin_cos();
@@ -332,7 +351,59 @@ mod tests {
             let own = arm.rk4_steps(&state, input, h, substeps);
             let provided = crate::rk4_steps(&arm, &state, input, h, substeps);
             let difference = relative_difference(&own, &provided);
-            prop_assert!(difference < 1e-12, "{own:?} vs {provided:?}: {difference:e}");
+            prop_assert!(difference < 2e-14, "{own:?} vs {provided:?}: {difference:e}");
+        }
+
+        /// The same in the benchmark's range (the paper's substep, velocities of its trials),
+        /// where every stage takes the series.
+        #[test]
+        fn rk4_steps_match_the_provided_stages_at_the_paper_step(
+            phi in -4.0..4.0f64,
+            velocity in -30.0..30.0f64,
+            input in -10.0..10.0f64,
+        ) {
+            let arm = Arm::paper();
+            let state = [phi, velocity];
+            let h = PAPER_SAMPLE_PERIOD / DEFAULT_SUBSTEPS as f64;
+            let own = arm.rk4_steps(&state, input, h, DEFAULT_SUBSTEPS);
+            let provided = crate::rk4_steps(&arm, &state, input, h, DEFAULT_SUBSTEPS);
+            let difference = relative_difference(&own, &provided);
+            prop_assert!(difference < 2e-14, "{own:?} vs {provided:?}: {difference:e}");
+        }
+
+        /// The angle addition alone, over its whole series range.
+        #[test]
+        fn rotated_is_the_sine_and_cosine_of_the_sum(
+            phi in -20.0..20.0f64,
+            d in -0.25..=0.25f64,
+        ) {
+            let (sin, cos) = phi.sin_cos();
+            let (own_sin, own_cos) = rotated(phi, sin, cos, d);
+            let (exact_sin, exact_cos) = (phi + d).sin_cos();
+            // `phi + d` itself rounds by up to half an ulp of 20 (1.8e-15).
+            prop_assert!((own_sin - exact_sin).abs() < 4e-15, "{own_sin} vs {exact_sin}");
+            prop_assert!((own_cos - exact_cos).abs() < 4e-15, "{own_cos} vs {exact_cos}");
+        }
+    }
+
+    #[test]
+    fn rotated_takes_the_series_up_to_a_quarter_radian_and_the_library_beyond() {
+        for d in [0.25, -0.25, 0.0, 1e-300] {
+            let (sin, cos) = rotated(1.0, 1f64.sin(), 1f64.cos(), d);
+            let exact = (1.0 + d).sin_cos();
+            assert!(
+                (sin - exact.0).abs() < 4e-16 && (cos - exact.1).abs() < 4e-16,
+                "{d}"
+            );
+        }
+        // Beyond: exactly the library's value of the sum (the given sine and cosine unused).
+        for d in [0.2500001, -3.0, f64::INFINITY] {
+            let (sin, cos) = rotated(1.0, f64::NAN, f64::NAN, d);
+            let exact = (1.0 + d).sin_cos();
+            assert_eq!(
+                (sin.to_bits(), cos.to_bits()),
+                (exact.0.to_bits(), exact.1.to_bits())
+            );
         }
     }
 

@@ -77,8 +77,8 @@ pub trait Plant<const N: usize> {
     /// `substeps` classical RK4 steps of `h` seconds from `state` with `input` held (already
     /// saturated): what [`Rk4::step`] integrates over one sample. The provided method evaluates
     /// [`Plant::derivative`] at the four stages of every step ([`rk4_steps`]). A plant may
-    /// compute the same stages in a way its structure makes cheaper; the result must equal the
-    /// provided one in exact arithmetic (it may differ in rounding).
+    /// compute the same stages in a way its structure makes cheaper; the result must agree with
+    /// the provided one to rounding (and to truncation errors of series far below it).
     fn rk4_steps(&self, state: &[f64; N], input: f64, h: f64, substeps: usize) -> [f64; N] {
         rk4_steps(self, state, input, h, substeps)
     }
