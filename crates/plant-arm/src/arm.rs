@@ -326,12 +326,27 @@ mod tests {
     use super::*;
     use crate::{DEFAULT_SUBSTEPS, PAPER_SAMPLE_PERIOD, Rk4};
 
-    /// Largest difference of two states relative to `1 + |x|`.
-    fn relative_difference(a: &[f64; 2], b: &[f64; 2]) -> f64 {
-        a.iter()
-            .zip(b)
+    /// The arm's own RK4 stages against the provided ones: within 2e-14 of them, relative to
+    /// `1 + |x|` per state entry.
+    fn stages_agree(
+        state: [f64; 2],
+        input: f64,
+        h: f64,
+        substeps: usize,
+    ) -> Result<(), TestCaseError> {
+        let arm = Arm::paper();
+        let own = arm.rk4_steps(&state, input, h, substeps);
+        let provided = crate::rk4_steps(&arm, &state, input, h, substeps);
+        let difference = own
+            .iter()
+            .zip(&provided)
             .map(|(x, y)| (x - y).abs() / (1.0 + x.abs().max(y.abs())))
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        prop_assert!(
+            difference < 2e-14,
+            "{own:?} vs {provided:?}: {difference:e}"
+        );
+        Ok(())
     }
 
     proptest! {
@@ -346,12 +361,7 @@ mod tests {
             h in 1e-4..0.05f64,
             substeps in 1usize..9,
         ) {
-            let arm = Arm::paper();
-            let state = [phi, velocity];
-            let own = arm.rk4_steps(&state, input, h, substeps);
-            let provided = crate::rk4_steps(&arm, &state, input, h, substeps);
-            let difference = relative_difference(&own, &provided);
-            prop_assert!(difference < 2e-14, "{own:?} vs {provided:?}: {difference:e}");
+            stages_agree([phi, velocity], input, h, substeps)?;
         }
 
         /// The same in the benchmark's range (the paper's substep, velocities of its trials),
@@ -362,13 +372,8 @@ mod tests {
             velocity in -30.0..30.0f64,
             input in -10.0..10.0f64,
         ) {
-            let arm = Arm::paper();
-            let state = [phi, velocity];
             let h = PAPER_SAMPLE_PERIOD / DEFAULT_SUBSTEPS as f64;
-            let own = arm.rk4_steps(&state, input, h, DEFAULT_SUBSTEPS);
-            let provided = crate::rk4_steps(&arm, &state, input, h, DEFAULT_SUBSTEPS);
-            let difference = relative_difference(&own, &provided);
-            prop_assert!(difference < 2e-14, "{own:?} vs {provided:?}: {difference:e}");
+            stages_agree([phi, velocity], input, h, DEFAULT_SUBSTEPS)?;
         }
 
         /// The angle addition alone, over its whole series range.
