@@ -42,9 +42,9 @@ pub struct BenchReport {
     /// sample and the learner's whole update (actor, model, all critics, traces), over the
     /// trials of every round.
     pub us_per_learning_step: f64,
-    /// Timed learning trials, over all rounds, in which the learner diverged (its configuration is then not one
-    /// to time: each such trial counts only its completed samples, and the next trial starts a
-    /// fresh learner).
+    /// Timed learning trials, over all rounds, in which the learner diverged (its configuration
+    /// is then not one to time: each such trial counts only its completed samples, and the next
+    /// trial starts a fresh learner).
     pub diverged_learning_trials: usize,
     /// Median µs per greedy step: PD, learned compensation, saturation and one plant sample.
     pub us_per_greedy_step: f64,
@@ -80,9 +80,10 @@ pub struct LearningRound {
 
 /// Wall time in ms of a fixed throughput-bound computation: the TD(λ) update
 /// `z ← λγ z + f`, `θ ← θ + α δ z` over 2 400 entries (three vectors, 58 KB, in the first two
-/// cache levels), 1 000 times. On a dedicated core it takes the same time run after run; on a host whose other
-/// tenants share the core it slows down with the throughput the host gives this process, which
-/// is what sets the learning step's time too (a latency-bound computation hardly slows).
+/// cache levels), 1 000 times. On a dedicated core it takes the same time run after run; on a
+/// host whose other tenants share the core it slows down with the throughput the host gives
+/// this process, which is what sets the learning step's time too (a latency-bound computation
+/// hardly slows).
 #[must_use]
 pub fn throughput_probe_ms() -> f64 {
     let mut params: Vec<f64> = (0..PROBE_ENTRIES).map(|i| 1e-3 * i as f64).collect();
@@ -208,6 +209,7 @@ pub fn run_bench(
     let mut learning_rounds = Vec::with_capacity(rounds);
     let mut all_trials = Vec::with_capacity(rounds * TIMED_TRIALS);
     let mut diverged = 0;
+    // The greedy timing takes the last round's learner.
     let mut learner = setup.learner(settings.seed)?;
     // On the machine of `docs/performance.md` the first 5–110 ms of closed-loop work in a
     // process run at about 1.6 times the time per sample of the rest: the timing starts after.
