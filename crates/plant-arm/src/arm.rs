@@ -262,11 +262,11 @@ impl Plant<2> for Arm {
         (-self.params.voltage_limit, self.params.voltage_limit)
     }
 
-    /// The stages of [`crate::rk4_steps`] with the sine at each stage's angle `phi + d` from `sin(phi)` and `cos(phi)`
-    /// by angle addition (short series for `|d| <= 0.25` rad, [`f64::sin_cos`] beyond), so that
-    /// a step takes no `sin` call of its own and the stages do not wait on one another's. One
-    /// `sin_cos` per sample; the results differ from the provided method's in rounding only
-    /// (`rk4_steps_match_the_provided_stages`).
+    /// The stages of [`crate::rk4_steps`], with the sine at each stage's angle `phi + d` from
+    /// `sin(phi)` and `cos(phi)` by angle addition (short series for `|d| <= 0.25` rad,
+    /// [`f64::sin_cos`] beyond): one `sin_cos` per sample, and no stage waits on a `sin` call of
+    /// its own. The results differ from the provided method's in rounding only (the tests
+    /// `rk4_steps_match_the_provided_stages*` and `rotated_is_the_sine_and_cosine_of_the_sum`).
     fn rk4_steps(&self, state: &[f64; 2], input: f64, h: f64, substeps: usize) -> [f64; 2] {
         let acceleration = |sin: f64, velocity: f64| self.acceleration(sin, velocity, input);
         let (half_h, sixth_h) = (0.5 * h, h / 6.0);
