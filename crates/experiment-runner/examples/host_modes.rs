@@ -9,9 +9,10 @@
 //! ```
 //!
 //! Prints one line per round: ms of the latency probe, ms of the throughput probe, µs per
-//! closed-loop sample. On a host whose other tenants share the core (a busy sibling hardware
-//! thread), throughput-bound code slows down and latency-bound code hardly does: the closed
-//! loop follows the throughput probe (`docs/performance.md`).
+//! closed-loop sample. On the shared host of `docs/performance.md` the throughput probe and the
+//! closed loop slowed down together in some rounds while the latency probe did not (the
+//! signature of a core shared with another tenant's work; the cause is not observable from
+//! inside the machine).
 
 use std::hint::black_box;
 use std::process::ExitCode;
